@@ -1,0 +1,255 @@
+"""Audit trail: a provenance record beside every derived file.
+
+Every file the pipeline writes under ``derived/`` gets a sibling
+``<name>.prov.json`` holding the raw inputs with their SHA-256, the rule and
+its parameters, the function that made the file, the code version (git
+commit plus a hash of the pipeline's own source), the package versions, and
+every point that was dropped, added or extrapolated, with the reason.
+
+The record has no timestamp, keys are sorted and floats are written by
+``repr``, so the same inputs and code give the same bytes.
+
+Writes are atomic: the content goes to a temporary name in the same folder
+and is renamed over the target only when complete, so an interrupted run
+never leaves a half-written file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import hashlib
+import importlib.metadata
+import json
+import math
+import os
+import subprocess
+import tempfile
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+PACKAGES = ("numpy", "pandas", "scipy", "xarray", "netCDF4", "pydantic", "matplotlib", "snakemake")
+ROOT = Path(__file__).resolve().parent.parent
+
+Action = Literal["dropped", "added", "extrapolated", "replaced", "estimated"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Event:
+    """One point (or group of points) the derivation did not take as measured.
+
+    Parameters
+    ----------
+    action : {"dropped", "added", "extrapolated", "replaced", "estimated"}
+        What happened to it.
+    what : str
+        Which point(s), in words a user can find in the raw file
+        (``"engine_map.csv line 57 (5600 rpm, 231 Nm)"``).
+    reason : str
+        Why.
+    data : dict, optional
+        The numbers involved, JSON-serialisable.
+    """
+
+    action: Action
+    what: str
+    reason: str
+    data: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"action": self.action, "what": self.what, "reason": self.reason, "data": dict(self.data)}
+
+
+def sha256_file(path: str | Path) -> str:
+    """SHA-256 hex digest of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _git(*args: str) -> str | None:
+    try:
+        out = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, timeout=10, check=True)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip()
+
+
+def code_version() -> dict[str, Any]:
+    """Git commit of the project and a SHA-256 over its code.
+
+    The code hash covers every ``*.py`` under ``pipeline/``, ``simulate/`` and
+    ``workflow/`` (sorted by path), so a record also pins code that was edited
+    but not committed.
+    """
+    h = hashlib.sha256()
+    for sub in ("pipeline", "simulate", "workflow"):
+        for p in sorted((ROOT / sub).rglob("*.py")):
+            if "__pycache__" in p.parts:
+                continue
+            h.update(p.relative_to(ROOT).as_posix().encode())
+            h.update(p.read_bytes())
+    return {"git_commit": _git("rev-parse", "HEAD") or "unknown", "code_sha256": h.hexdigest()}
+
+
+def package_versions() -> dict[str, str]:
+    """Installed versions of the packages the derivations rely on."""
+    out = {}
+    for name in PACKAGES:
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Convert numpy scalars/arrays, paths and dataclasses for ``json``.
+
+    Non-finite floats become ``None`` (JSON has no NaN).
+    """
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return to_jsonable(dataclasses.asdict(obj))
+    if isinstance(obj, Mapping):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return [to_jsonable(v) for v in obj.tolist()]
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        f = float(obj)
+        return f if math.isfinite(f) else None
+    if isinstance(obj, Path):
+        return obj.as_posix()
+    if hasattr(obj, "model_dump"):
+        return to_jsonable(obj.model_dump())
+    return obj
+
+
+def dumps(obj: Any) -> str:
+    """Deterministic JSON text: sorted keys, 2-space indent, trailing newline."""
+    return json.dumps(to_jsonable(obj), sort_keys=True, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it over ``path`` on success.
+
+    On any exception the temporary file is removed and ``path`` is untouched.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, path)
+    except BaseException:
+        tmp_path.unlink(missing_ok=True)
+        raise
+
+
+def write_text(path: str | Path, text: str) -> None:
+    """Write text atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def write_json(path: str | Path, obj: Any) -> None:
+    """Write deterministic JSON atomically."""
+    write_text(path, dumps(obj))
+
+
+def write_netcdf(path: str | Path, ds) -> None:
+    """Write an xarray Dataset as netCDF-4 (engine ``netcdf4``) atomically.
+
+    The netCDF-4 library does not store creation times, so the bytes depend
+    only on the content.
+    """
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
+
+
+def write_png(path: str | Path, fig) -> None:
+    """Save a matplotlib figure as PNG atomically, with fixed metadata."""
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
+    plt.close(fig)
+
+
+def provenance_path(path: str | Path) -> Path:
+    """The provenance record's path for a derived file: ``<name>.prov.json``."""
+    path = Path(path)
+    return path.with_name(path.name + ".prov.json")
+
+
+def _rel(p: str | Path) -> str:
+    # relative to the project, so a record does not depend on where the clone lives
+    return Path(os.path.relpath(Path(p).resolve(), ROOT)).as_posix()
+
+
+def record(
+    *,
+    output: str | Path,
+    rule: str,
+    function: str,
+    inputs: Mapping[str, str | Path | Sequence[str | Path]],
+    params: Mapping[str, Any] | None = None,
+    events: Sequence[Event] = (),
+    sources: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Build the provenance record of one derived file.
+
+    Parameters
+    ----------
+    output : path
+        The derived file the record describes.
+    rule : str
+        The Snakemake rule (or command) that made it.
+    function : str
+        Dotted name of the method (``"pipeline.engine_map.grid_fuel_map"``).
+    inputs : mapping
+        Named raw or derived inputs, each a path or list of paths; each is
+        hashed.
+    params : mapping, optional
+        The parameters the method used.
+    events : sequence of Event
+        Every point dropped, added, extrapolated or estimated, with the reason.
+    sources : mapping, optional
+        Where scalar inputs came from (the ``source`` strings of
+        ``vehicle.yaml``).
+    """
+    files = {}
+    for name, value in inputs.items():
+        paths = [value] if isinstance(value, (str, Path)) else list(value)
+        files[name] = [{"path": _rel(p), "sha256": sha256_file(p)} for p in paths]
+    return {
+        "output": _rel(output),
+        "rule": rule,
+        "function": function,
+        "inputs": files,
+        "params": dict(params or {}),
+        "sources": dict(sources or {}),
+        "events": [e.to_dict() for e in events],
+        "code": code_version(),
+        "packages": package_versions(),
+    }
+
+
+def write_provenance(output: str | Path, **kwargs: Any) -> Path:
+    """Write the provenance record beside ``output``; see :func:`record`."""
+    prov = provenance_path(output)
+    write_json(prov, record(output=output, **kwargs))
+    return prov

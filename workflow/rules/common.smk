@@ -1,0 +1,62 @@
+# Helpers shared by every rule file.
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(workflow.basedir).resolve()))
+
+from pipeline.kit import STANDARD_CYCLES, load_kit, vehicles as _kit_vehicles  # noqa: E402
+
+VEHICLES = _kit_vehicles(".")
+
+# modules every derivation relies on: an edit to any of them reruns the rules
+CORE_CODE = ["pipeline/kit.py", "pipeline/readers.py", "pipeline/units.py", "pipeline/provenance.py",
+             "pipeline/errors.py"]
+
+
+wildcard_constraints:
+    vehicle="|".join(VEHICLES) if VEHICLES else "no-kit-found",
+    cycle="[a-z0-9_]+",
+    test_weight="[A-Za-z0-9_]+",
+
+
+KIT_CHECK = "derived/{vehicle}/kit_check.json"
+
+
+def kit_file(kind):
+    """Input function: the path of one kit file of the ``vehicle`` wildcard."""
+
+    def _path(wildcards):
+        return str(load_kit(wildcards.vehicle).path(kind))
+
+    return _path
+
+
+def kit_files_present(wildcards):
+    """Every file of the kit that exists (optional ones only when present)."""
+    from pipeline.kit import KIT_FILES
+
+    kit = load_kit(wildcards.vehicle)
+    paths = [kit.path(kind) for kind in KIT_FILES]
+    paths += [kit.cycle_file(c) for c in kit.config.cycles if kit.cycle_file(c) is not None]
+    paths += list(kit.trace_files().values())
+    return [str(p) for p in paths if p.is_file()]
+
+
+def code(*paths):
+    """Source files a rule runs, as an input, so editing them reruns the rule."""
+    return list(paths) + CORE_CODE
+
+
+def cycle_csv(vehicle, cycle):
+    """The checked schedule a simulation of ``cycle`` reads."""
+    kit = load_kit(vehicle)
+    if kit.cycle_file(cycle) is None and cycle in STANDARD_CYCLES:
+        return f"derived/cycles/{cycle}.csv"
+    return f"derived/{vehicle}/cycles/{cycle}.csv"
+
+
+def kit_cycles(vehicle):
+    """All cycles any test weight of the kit runs."""
+    kit = load_kit(vehicle)
+    return sorted({c for tw in kit.config.test_weights.values() for c in tw.cycles.value})

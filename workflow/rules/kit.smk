@@ -1,0 +1,64 @@
+# Kit validation: nothing downstream runs on a kit that breaks the contract.
+
+
+rule kit_check:
+    input:
+        kit=kit_files_present,
+        code=code("workflow/scripts/kit_check.py"),
+    output:
+        check=KIT_CHECK,
+        prov=KIT_CHECK + ".prov.json",
+    log:
+        "logs/{vehicle}/kit_check.log",
+    script:
+        "../scripts/kit_check.py"
+
+
+rule test_results:
+    input:
+        check=KIT_CHECK,
+        kit=kit_files_present,
+        code=code("workflow/scripts/test_results.py"),
+    output:
+        csv="derived/{vehicle}/test_results.csv",
+        prov="derived/{vehicle}/test_results.csv.prov.json",
+    log:
+        "logs/{vehicle}/test_results.log",
+    script:
+        "../scripts/test_results.py"
+
+
+rule kit_cycle:
+    input:
+        check=KIT_CHECK,
+        schedule=lambda w: str(load_kit(w.vehicle).cycle_file(w.cycle)),
+        code=code("workflow/scripts/kit_cycle.py"),
+    output:
+        csv="derived/{vehicle}/cycles/{cycle}.csv",
+        prov="derived/{vehicle}/cycles/{cycle}.csv.prov.json",
+    log:
+        "logs/{vehicle}/kit_cycle_{cycle}.log",
+    script:
+        "../scripts/kit_cycle.py"
+
+
+def vehicle_json_parts(wildcards):
+    from pathlib import Path as _P
+
+    names = config.get("vehicle_json_parts",
+                       ["inertia", "fuel_meter", "rolling_radius", "line_pressure", "road_load", "shift_table",
+                        "accessories"])
+    return [f"derived/{wildcards.vehicle}/parts/{n}.json" for n in names]
+
+
+rule vehicle_json:
+    input:
+        parts=vehicle_json_parts,
+        code=code("workflow/scripts/vehicle_json.py"),
+    output:
+        json="derived/{vehicle}/vehicle.json",
+        prov="derived/{vehicle}/vehicle.json.prov.json",
+    log:
+        "logs/{vehicle}/vehicle_json.log",
+    script:
+        "../scripts/vehicle_json.py"

@@ -1,0 +1,27 @@
+"""Validate a whole kit; write the check record only when it passes."""
+
+import logging
+
+from pipeline.errors import KitError
+from pipeline.kit import KIT_FILES, load_kit
+from pipeline.provenance import sha256_file, write_json, write_provenance
+from pipeline.readers import validate
+from pipeline.workflow import run
+
+
+def main(smk):
+    kit = load_kit(smk.wildcards.vehicle)
+    problems = validate(kit)
+    log = logging.getLogger("kit_check")
+    for p in problems:
+        log.error("%s", p)
+    if problems:
+        raise KitError(kit.yaml_path.parent, f"a kit that passes its contract ({len(problems)} problem(s) above)")
+    files = {kind: {"path": kit.path(kind).as_posix(), "sha256": sha256_file(kit.path(kind))}
+             for kind in KIT_FILES if kit.has(kind)}
+    write_json(smk.output.check, {"vehicle": kit.vehicle, "name": kit.config.name, "valid": True, "files": files})
+    write_provenance(smk.output.check, rule="kit_check", function="pipeline.readers.validate",
+                     inputs={"kit": list(smk.input.kit)})
+
+
+run(snakemake, main)  # noqa: F821
