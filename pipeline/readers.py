@@ -274,13 +274,13 @@ SPECS: dict[str, Spec] = {s.kind: s for s in [
 # reading
 
 
-def _bound_text(c: Col, unit: str) -> str:
-    parts = []
-    if c.lo is not None:
-        parts.append(f"{'>' if c.lo_open else '>='} {c.lo:g}")
-    if c.hi is not None:
-        parts.append(f"{'<' if c.hi_open else '<='} {c.hi:g}")
-    return " and ".join(parts) + (f" {unit}" if unit else "")
+def _bound_text(c: Col, unit: str, side: str) -> str:
+    """The violated bound in words: ``"fuel_g_per_s >= 0 g/s"``."""
+    if side == "lo":
+        text = f"{c.name} {'>' if c.lo_open else '>='} {c.lo:g}"
+    else:
+        text = f"{c.name} {'<' if c.hi_open else '<='} {c.hi:g}"
+    return text + (f" {unit}" if unit else "") + (" (a physical range: check the unit)" if side == "hi" else "")
 
 
 def read_csv(path: str | Path, spec: Spec | str, kit: Kit | None = None, column_map: dict | None = None):
@@ -403,12 +403,12 @@ def read_csv(path: str | Path, spec: Spec | str, kit: Kit | None = None, column_
             bad = ~missing & ((num <= c.lo) if c.lo_open else (num < c.lo))
             if bad.any():
                 ln = _first(bad)
-                raise KitError(path, _bound_text(c, shown), column=c.name, line=ln, found=float(num[ln]))
+                raise KitError(path, _bound_text(c, shown, "lo"), column=c.name, line=ln, found=float(num[ln]))
         if c.hi is not None:
             bad = ~missing & ((num >= c.hi) if c.hi_open else (num > c.hi))
             if bad.any():
                 ln = _first(bad)
-                raise KitError(path, _bound_text(c, shown), column=c.name, line=ln, found=float(num[ln]))
+                raise KitError(path, _bound_text(c, shown, "hi"), column=c.name, line=ln, found=float(num[ln]))
         if c.choices is not None:
             bad = ~missing & ~num.isin(c.choices)
             if bad.any():

@@ -1,0 +1,219 @@
+"""The kit contract: a valid kit passes; each corruption fails with a message
+that names the file, the column, the line and what was expected.
+
+The base kit is ``tests/kitfixture.py`` (valid by construction); every case
+below edits one thing and states the message it must produce.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from kitfixture import VEHICLE
+from pipeline.errors import KitError
+from pipeline.kit import load_kit
+from pipeline.readers import read, validate
+
+
+def fev(root: Path, name: str) -> Path:
+    return root / "raw" / "fev" / VEHICLE / name
+
+
+def epa(root: Path, name: str) -> Path:
+    return root / "raw" / "epa" / VEHICLE / name
+
+
+def edit_csv(path: Path, fn) -> None:
+    df = pd.read_csv(path, dtype=str, keep_default_na=False)
+    df = fn(df)
+    df.to_csv(path, index=False, lineterminator="\n")
+
+
+def set_cell(path: Path, row: int, col: str, value) -> None:
+    """Set data row ``row`` (0-based; file line ``row + 2``)."""
+
+    def fn(df):
+        df.loc[row, col] = str(value)
+        return df
+
+    edit_csv(path, fn)
+
+
+def edit_yaml(root: Path, old: str, new: str) -> None:
+    p = epa(root, "vehicle.yaml")
+    text = p.read_text()
+    assert old in text, old
+    p.write_text(text.replace(old, new, 1))
+
+
+def problems(root: Path) -> list[str]:
+    kit = load_kit(VEHICLE, root)
+    return [str(e) for e in validate(kit)]
+
+
+def the_error(root: Path) -> str:
+    """The single message a corrupted kit produces (vehicle.yaml or one file)."""
+    try:
+        found = problems(root)
+    except KitError as e:
+        return str(e)
+    assert len(found) == 1, found
+    return found[0]
+
+
+def test_valid_kit_passes(tiny_kit):
+    assert problems(tiny_kit) == []
+
+
+def test_reader_indexes_rows_by_file_line(tiny_kit):
+    df, meta = read(load_kit(VEHICLE, tiny_kit), "engine_map")
+    assert df.index[0] == 2  # header is line 1
+    assert meta["sha256"] and len(meta["sha256"]) == 64
+
+
+# (name, corruption, regexes the message must match)
+CASES = [
+    ("missing file", lambda r: fev(r, "engine_map.csv").unlink(),
+     [r"engine_map\.csv", r"no such file"]),
+    ("missing column", lambda r: edit_csv(fev(r, "engine_map.csv"), lambda d: d.drop(columns="fuel_g_per_s")),
+     [r"engine_map\.csv", r"column 'fuel_g_per_s'", r"\[g/s\]"]),
+    ("column in another unit, unmapped", lambda r: edit_csv(
+        fev(r, "engine_map.csv"), lambda d: d.rename(columns={"fuel_g_per_s": "fuel_kg_per_h"})),
+     [r"column 'fuel_g_per_s'", r"fuel_kg_per_h", r"columns: in vehicle\.yaml"]),
+    ("mapped unit not convertible", lambda r: (
+        edit_csv(fev(r, "engine_map.csv"), lambda d: d.rename(columns={"fuel_g_per_s": "Fuel"})),
+        edit_yaml(r, "columns", "columns") if False else epa(r, "vehicle.yaml").open("a").write(
+            "columns:\n  engine_map:\n    fuel_g_per_s: {name: Fuel, unit: bar}\n")),
+     [r"vehicle\.yaml", r"columns\.engine_map\.fuel_g_per_s\.unit", r"convertible to g/s", r"'bar'"]),
+    ("mapped column absent", lambda r: epa(r, "vehicle.yaml").open("a").write(
+        "columns:\n  engine_map:\n    fuel_g_per_s: {name: FuelFlow, unit: kg/h}\n"),
+     [r"engine_map\.csv", r"column 'FuelFlow'", r"maps it to our 'fuel_g_per_s'"]),
+    ("NaN", lambda r: set_cell(fev(r, "engine_map.csv"), 2, "torque_Nm", "NaN"),
+     [r"engine_map\.csv", r"line 4", r"column 'torque_Nm'", r"a value \(not empty or NaN\)"]),
+    ("empty cell", lambda r: set_cell(epa(r, "wot_dyno.csv"), 1, "engine_torque_Nm", ""),
+     [r"wot_dyno\.csv", r"line 3", r"column 'engine_torque_Nm'", r"a value"]),
+    ("text in a number column", lambda r: set_cell(fev(r, "engine_map.csv"), 0, "speed_rpm", "1000rpm"),
+     [r"line 2", r"column 'speed_rpm'", r"a number", r"1000rpm"]),
+    ("negative fuel", lambda r: set_cell(fev(r, "engine_map.csv"), 1, "fuel_g_per_s", "-0.2"),
+     [r"engine_map\.csv", r"line 3", r"column 'fuel_g_per_s'", r"fuel_g_per_s >= 0 g/s", r"-0\.2"]),
+    ("motoring row with fuel", lambda r: set_cell(fev(r, "engine_map.csv"), 4, "fuel_g_per_s", "0.3"),
+     [r"line 6", r"column 'fuel_g_per_s'", r"fuel 0 g/s on a motoring"]),
+    ("motoring row with positive torque", lambda r: set_cell(fev(r, "engine_map.csv"), 4, "torque_Nm", "12"),
+     [r"line 6", r"column 'torque_Nm'", r"negative torque on a motoring row"]),
+    ("unknown map kind", lambda r: set_cell(fev(r, "engine_map.csv"), 0, "kind", "partload"),
+     [r"line 2", r"column 'kind'", r"one of map, full_load, motoring", r"partload"]),
+    ("non-monotonic time", lambda r: set_cell(fev(r, "engine_spindown.csv"), 3, "time_s", "0.9"),
+     [r"engine_spindown\.csv", r"line 5", r"column 'time_s'", r"strictly increasing"]),
+    ("positive spin-down torque", lambda r: set_cell(fev(r, "engine_spindown.csv"), 2, "torque_Nm", "15"),
+     [r"engine_spindown\.csv", r"line 4", r"column 'torque_Nm'", r"<= 0 Nm"]),
+    ("unknown gear", lambda r: set_cell(fev(r, "trans_spin_loss.csv"), 0, "gear", "7"),
+     [r"trans_spin_loss\.csv", r"line 2", r"column 'gear'", r"a gear 1\.\.4"]),
+    ("fractional gear", lambda r: set_cell(fev(r, "trans_spin_loss.csv"), 0, "gear", "1.5"),
+     [r"line 2", r"column 'gear'", r"a whole number"]),
+    ("duplicate rows", lambda r: edit_csv(fev(r, "trans_spin_loss.csv"), lambda d: pd.concat([d, d.iloc[[2]]])),
+     [r"trans_spin_loss\.csv", r"line 10", r"line 10 repeats line 4"]),
+    ("efficiency above 1", lambda r: set_cell(fev(r, "trans_efficiency.csv"), 0, "output_torque_Nm", "1400"),
+     [r"trans_efficiency\.csv", r"line 2", r"total efficiency .* in \(0, 1\]"]),
+    ("speed inconsistent with gear", lambda r: set_cell(fev(r, "trans_efficiency.csv"), 0, "output_speed_rpm", "100"),
+     [r"line 2", r"column 'output_speed_rpm'", r"gear 1's ratio x final drive"]),
+    ("speed ratio above 1", lambda r: set_cell(fev(r, "torque_converter.csv"), 0, "speed_ratio", "1.2"),
+     [r"torque_converter\.csv", r"line 2", r"column 'speed_ratio'", r"<= 1"]),
+    ("unknown test weight", lambda r: set_cell(epa(r, "test_results.csv"), 0, "test_weight", "heavy"),
+     [r"test_results\.csv", r"line 2", r"column 'test_weight'", r"a test weight of vehicle\.yaml \(light\)"]),
+    ("phase out of range", lambda r: set_cell(epa(r, "test_results.csv"), 2, "phase", "2"),
+     [r"test_results\.csv", r"line 4", r"column 'phase'", r"a phase 1\.\.1 of hwfet"]),
+    ("mpg out of order", lambda r: set_cell(epa(r, "test_results.csv"), 0, "mpg_min", "31.5"),
+     [r"line 2", r"mpg_min <= mpg_avg <= mpg_max"]),
+    ("brake not 0/1", lambda r: set_cell(epa(r, "line_pressure.csv"), 1, "brake", "2"),
+     [r"line_pressure\.csv", r"line 3", r"column 'brake'", r"one of 0, 1"]),
+    ("shift direction", lambda r: set_cell(epa(r, "shift_points.csv"), 0, "direction", "sideways"),
+     [r"shift_points\.csv", r"line 2", r"column 'direction'", r"one of up, down"]),
+    ("upshift to a lower gear", lambda r: set_cell(epa(r, "shift_points.csv"), 0, "to_gear", "1"),
+     [r"shift_points\.csv", r"line 2", r"column 'to_gear'", r"above from_gear"]),
+    ("accessory time backwards within a test",
+     lambda r: set_cell(epa(r, "accessory_load.csv"), 4, "time_s", "0"),
+     [r"accessory_load\.csv", r"line 6", r"column 'time_s'", r"strictly increasing"]),
+    ("duplicate fuel-meter test", lambda r: set_cell(epa(r, "fuel_meter.csv"), 1, "test_id", "t1"),
+     [r"fuel_meter\.csv", r"line 3 repeats line 2"]),
+    ("coastdown at an unknown weight", lambda r: set_cell(epa(r, "coastdown_drive.csv"), 5, "test_weight", "x"),
+     [r"coastdown_drive\.csv", r"line 7", r"column 'test_weight'"]),
+    ("ragged row", lambda r: epa(r, "wot_dyno.csv").open("a").write("60,4,3000,150,98,7\n"),
+     [r"wot_dyno\.csv", r"line 4", r"same number of fields"]),
+    ("empty file", lambda r: epa(r, "fuel_meter.csv").write_text(""),
+     [r"fuel_meter\.csv", r"an empty file"]),
+    ("yaml key typo", lambda r: edit_yaml(r, "idle_speed_rpm", "idle_sped_rpm"),
+     [r"vehicle\.yaml", r"line 5", r"column 'engine\.idle_sped_rpm'", r"did you mean 'idle_speed_rpm'"]),
+    ("yaml negative weight", lambda r: edit_yaml(r, "etw_lb: 3000", "etw_lb: -3000"),
+     [r"vehicle\.yaml", r"line 19", r"test_weights\.light\.etw_lb", r"greater than 0"]),
+    ("yaml cycle not declared", lambda r: edit_yaml(r, "cycles: [udds, hwfet]", "cycles: [udds, hwfet, us06]"),
+     [r"vehicle\.yaml", r"cycle 'us06' declared under cycles"]),
+    ("yaml mixed road-load systems", lambda r: edit_yaml(r, "target_A_N: 110.0", "target_A_lbf: 25.0"),
+     [r"vehicle\.yaml", r"test_weights\.light", r"one system"]),
+    ("yaml bad tire size", lambda r: edit_yaml(r, "195/65R15", "195-65-15"),
+     [r"vehicle\.yaml", r"tire\.size", r"like 215/60R16"]),
+    ("yaml efficiency as percent", lambda r: edit_yaml(r, "alternator_efficiency: 0.65", "alternator_efficiency: 65"),
+     [r"vehicle\.yaml", r"accessories\.alternator_efficiency", r"less than or equal to 1", r"65"]),
+    ("yaml missing", lambda r: epa(r, "vehicle.yaml").rename(epa(r, "vehicle.yml")),
+     [r"vehicle\.yaml", r"no such file"]),
+]
+
+
+@pytest.mark.parametrize("name, corrupt, expected", CASES, ids=[c[0] for c in CASES])
+def test_corruption_is_named(tiny_kit, name, corrupt, expected):
+    corrupt(tiny_kit)
+    msg = the_error(tiny_kit)
+    for pattern in expected:
+        assert re.search(pattern, msg), f"{name}: {pattern!r} not in {msg!r}"
+
+
+def test_at_least_25_distinct_corruptions():
+    assert len({c[0] for c in CASES}) >= 25
+
+
+def test_optional_test_results_may_be_absent(tiny_kit):
+    epa(tiny_kit, "test_results.csv").unlink()
+    assert problems(tiny_kit) == []
+
+
+def test_lab_column_names_and_units_are_mapped(tiny_kit):
+    """A lab logging fuel in kg/h under its own name: 3.6 kg/h is 1.0 g/s (hand calculation)."""
+    path = fev(tiny_kit, "engine_map.csv")
+    base, _ = read(load_kit(VEHICLE, tiny_kit), "engine_map")
+    edit_csv(path, lambda d: d.assign(fuel_g_per_s=(d["fuel_g_per_s"].astype(float) * 3.6).map(repr))
+             .rename(columns={"fuel_g_per_s": "Fuel_kgph"}))
+    with epa(tiny_kit, "vehicle.yaml").open("a") as f:
+        f.write("columns:\n  engine_map:\n    fuel_g_per_s: {name: Fuel_kgph, unit: kg/h}\n")
+    df, meta = read(load_kit(VEHICLE, tiny_kit), "engine_map")
+    np.testing.assert_allclose(df["fuel_g_per_s"], base["fuel_g_per_s"], rtol=1e-12)
+    assert meta["columns"]["fuel_g_per_s"] == "Fuel_kgph"
+    assert meta["units"] == {"fuel_g_per_s": "kg/h"}
+
+
+def test_extra_columns_are_kept(tiny_kit):
+    edit_csv(fev(tiny_kit, "engine_map.csv"), lambda d: d.assign(lambda_ratio="1.0"))
+    df, _ = read(load_kit(VEHICLE, tiny_kit), "engine_map")
+    assert "lambda_ratio" in df.columns
+
+
+def test_validation_never_modifies_the_kit(tiny_kit):
+    before = {p: p.read_bytes() for p in (tiny_kit / "raw").rglob("*") if p.is_file()}
+    problems(tiny_kit)
+    after = {p: p.read_bytes() for p in (tiny_kit / "raw").rglob("*") if p.is_file()}
+    assert before == after
+
+
+def test_check_command_exit_codes(tiny_kit, capsys):
+    from pipeline.__main__ import main
+
+    assert main(["check", VEHICLE, "--root", str(tiny_kit)]) == 0
+    assert "kit is valid" in capsys.readouterr().out
+    set_cell(fev(tiny_kit, "engine_map.csv"), 1, "fuel_g_per_s", "-1")
+    set_cell(epa(tiny_kit, "line_pressure.csv"), 1, "brake", "5")
+    assert main(["check", VEHICLE, "--root", str(tiny_kit)]) == 1
+    out = capsys.readouterr().out
+    assert "engine_map.csv, line 3" in out and "line_pressure.csv, line 3" in out  # every problem listed

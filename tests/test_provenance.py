@@ -1,0 +1,52 @@
+"""Provenance records: hashes, determinism, atomic writes."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from pipeline.provenance import Event, atomic_path, dumps, provenance_path, write_netcdf, write_provenance
+
+
+def test_record_hashes_inputs_and_is_byte_stable(tmp_path):
+    raw = tmp_path / "raw.csv"
+    raw.write_text("a,b\n1,2\n")
+    out = tmp_path / "out.json"
+    out.write_text("{}")
+    kw = dict(rule="r", function="pipeline.x.f", inputs={"raw": raw}, params={"k": 1.5},
+              events=[Event("dropped", "raw.csv line 2", "test", {"x": np.float64(1.0)})])
+    p = write_provenance(out, **kw)
+    first = p.read_bytes()
+    write_provenance(out, **kw)
+    assert p.read_bytes() == first
+    rec = json.loads(first)
+    assert rec["inputs"]["raw"][0]["sha256"] == hashlib.sha256(b"a,b\n1,2\n").hexdigest()
+    assert rec["events"][0] == {"action": "dropped", "what": "raw.csv line 2", "reason": "test", "data": {"x": 1.0}}
+    assert p == provenance_path(out) and p.name == "out.json.prov.json"
+    assert "timestamp" not in rec
+
+
+def test_atomic_write_leaves_nothing_on_failure(tmp_path):
+    target = tmp_path / "x.txt"
+    target.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("interrupted")
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["x.txt"]
+
+
+def test_netcdf_bytes_depend_only_on_content(tmp_path):
+    ds = xr.Dataset({"a": (("x",), np.arange(3.0), {"units": "1", "long_name": "a"})}, coords={"x": [0.0, 1, 2]})
+    write_netcdf(tmp_path / "a.nc", ds)
+    write_netcdf(tmp_path / "b.nc", ds)
+    assert (tmp_path / "a.nc").read_bytes() == (tmp_path / "b.nc").read_bytes()
+
+
+def test_json_has_no_nan():
+    assert dumps({"x": float("nan")}) == '{\n  "x": null\n}\n'
