@@ -1,0 +1,260 @@
+"""Assemble the validation report from the stages' outputs.
+
+:func:`build_report` gathers the tables and records, makes the figures and
+renders ``templates/report.html.j2``. Everything shown is read from files the
+earlier rules wrote; the report computes nothing a reader could not trace
+back to one of them.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import jinja2
+import numpy as np
+import pandas as pd
+import yaml
+
+from reporting import figures as F
+
+TEMPLATES = Path(__file__).with_name("templates")
+ROOT = Path(__file__).resolve().parent.parent
+
+#: what each model-input figure shows, in the order the report lists them
+FIGURE_TITLES = {
+    "engine_fuel_map": "Engine fuel map with the measured points",
+    "engine_bsfc_map": "BSFC map with contours",
+    "engine_operating_area": "Operating area inside the full table",
+    "engine_max_torque": "Max torque: engine dyno (old) and chassis dyno (new)",
+    "engine_spindown": "Spin-down: measured and fitted inertia",
+    "trans_gear_efficiency": "Gear efficiencies (warm oil)",
+    "trans_spin_loss": "Spin losses by gear and line pressure",
+    "tc_curves": "Torque converter: K factor and torque ratio, drive and back-drive",
+    "line_pressure": "Line pressure: logged points and per-gear fits",
+    "coastdown": "Coastdown in drive: measured against the model, before and after the offset",
+    "shift_table": "Shift table",
+}
+
+
+def _git_version() -> dict[str, str]:
+    def git(*args):
+        try:
+            return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, timeout=10,
+                                  check=True).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return ""
+
+    return {"commit": git("rev-parse", "--short=12", "HEAD") or "unknown",
+            "date": git("log", "-1", "--format=%cs") or "unknown"}
+
+
+def _fmt(x: Any, nd: int = 2) -> str:
+    if x is None or (isinstance(x, float) and not np.isfinite(x)):
+        return "–"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    if isinstance(x, (float, np.floating)):
+        return f"{x:,.{nd}f}"
+    return str(x)
+
+
+def _read_json(path: Path) -> dict:
+    with open(path, encoding="utf-8") as f:
+        return json.load(f)
+
+
+def verdict_rows(results: pd.DataFrame, band_pct: float = F.BAND_PCT) -> list[dict]:
+    """One row per test weight, cycle and phase: measured against model."""
+    rows = []
+    for _, r in results.iterrows():
+        meas = r.get("mpg_avg")
+        has = meas is not None and pd.notna(meas)
+        err = r.get("error_pct") if has else None
+        rows.append({
+            "test_weight": r["test_weight"], "cycle": r["cycle"], "phase": r["phase"],
+            "measured": _fmt(meas) if has else "not measured (prediction)",
+            "range": f"{_fmt(r.get('mpg_min'))}–{_fmt(r.get('mpg_max'))}" if has else "",
+            "model": _fmt(r["mpg"]), "error": _fmt(err) if has else "",
+            "status": ("" if not has else ("within" if abs(err) <= band_pct else "outside")),
+            "co2": _fmt(r.get("co2_g_per_mi"), 0), "off_trace": _fmt(r.get("pct_time_off_trace_2mph"), 2),
+            "shifts": f"{_fmt(r.get('upshifts'))} / {_fmt(r.get('downshifts'))}",
+        })
+    return rows
+
+
+def error_chart_uri(results: pd.DataFrame) -> str | None:
+    m = results[results["mpg_avg"].notna()] if "mpg_avg" in results else results.iloc[0:0]
+    if m.empty:
+        return None
+    rows = pd.DataFrame({
+        "label": [f"{r.test_weight} {r.cycle} ph{r.phase}" for r in m.itertuples()],
+        "error_pct": m["error_pct"].to_numpy(float),
+        "measured_lo_pct": (100 * (m["mpg_min"] / m["mpg_avg"] - 1)).to_numpy(float),
+        "measured_hi_pct": (100 * (m["mpg_max"] / m["mpg_avg"] - 1)).to_numpy(float),
+    })
+    return F.png_data_uri(F.error_chart(rows))
+
+
+def audit_tables(audit: pd.DataFrame) -> tuple[list[str], list[dict], list[str]]:
+    """Columns, rows (formatted) and the energy columns of the simulator's audit."""
+    ids = [c for c in ("test_weight", "cycle", "phase") if c in audit]
+    energy = [c for c in audit.columns if c.endswith("_J")]
+    cols = ids + energy + [c for c in ("energy_conservation_pct",) if c in audit]
+    rows = []
+    for _, r in audit.iterrows():
+        row = {c: (r[c] if c in ids else (_fmt(r[c] / 1e3, 1) if c.endswith("_J") else _fmt(r[c], 4)))
+               for c in cols}
+        rows.append(row)
+    return cols, rows, energy
+
+
+def provenance_entries(records: Sequence[Path]) -> list[dict]:
+    """Every derived file's record, flattened for the audit-trail section."""
+    out = []
+    for p in sorted(records, key=lambda x: Path(x).as_posix()):
+        rec = _read_json(Path(p))
+        files = [(name, f["path"], f["sha256"]) for name, lst in rec.get("inputs", {}).items() for f in lst
+                 if not str(f["path"]).endswith((".py", ".smk"))]
+        code = [f["path"] for lst in rec.get("inputs", {}).values() for f in lst
+                if str(f["path"]).endswith((".py", ".smk"))]
+        out.append({
+            "output": rec.get("output", Path(p).name.removesuffix(".prov.json")),
+            "rule": rec.get("rule", ""), "function": rec.get("function", ""),
+            "inputs": files, "code_files": code,
+            "params": json.dumps(rec.get("params", {}), sort_keys=True, indent=1),
+            "sources": json.dumps(rec.get("sources", {}), sort_keys=True, indent=1) if rec.get("sources") else "",
+            "events": rec.get("events", []),
+            "commit": rec.get("code", {}).get("git_commit", ""),
+            "code_sha256": rec.get("code", {}).get("code_sha256", ""),
+        })
+    return out
+
+
+def kit_provenance(path: Path | None) -> dict:
+    if path is None or not Path(path).is_file():
+        return {"files": {}, "parameters": [], "calibration": []}
+    with open(path, encoding="utf-8") as f:
+        data = yaml.safe_load(f) or {}
+    return {"files": data.get("files", {}) or {}, "parameters": data.get("parameters", []) or [],
+            "calibration": data.get("calibration", []) or []}
+
+
+def key_numbers(name: str, engine_attrs: Mapping, vehicle: Mapping, tc_attrs: Mapping) -> list[tuple[str, str]]:
+    """The numbers a reader wants beside each input figure."""
+    inertia = vehicle.get("inertia", {})
+    acc = vehicle.get("accessories", {})
+    rl = vehicle.get("road_load", {})
+
+    def a(k, nd=1, unit=""):
+        v = engine_attrs.get(k)
+        return _fmt(float(v), nd) + unit if v is not None else "–"
+
+    if name.startswith("engine_") and name != "engine_spindown":
+        keys = [("peak torque", a("peak_torque_Nm", 1, " Nm") + " at " + a("peak_torque_speed_rpm", 0, " rpm")),
+                ("peak power", a("peak_power_kW", 1, " kW") + " at " + a("peak_power_speed_rpm", 0, " rpm")),
+                ("min BSFC (vehicle fuel)", a("min_bsfc_g_per_kWh", 1, " g/kWh")),
+                ("peak brake efficiency", a("peak_efficiency_pct", 1, " %")),
+                ("idle speed", a("idle_speed_rpm", 0, " rpm"))]
+        return [k for k in keys if not k[1].startswith("–")]
+    if name == "engine_spindown":
+        return [(k.replace("_kgm2", "") + " [kg·m²]", _fmt(v, 4)) for k, v in inertia.items()]
+    if name == "tc_curves":
+        return [("stall K factor", _fmt(tc_attrs.get("stall_k_factor"), 1) + " rpm/√Nm")]
+    if name == "coastdown":
+        out = []
+        for tw, r in rl.items():
+            off = r.get("offset_N", [None, None])
+            out.append((f"{tw} offsets", f"{_fmt(off[0], 3)} N, {_fmt(off[1], 4)} N/(m/s)"))
+        return out
+    if name == "line_pressure" and "brake_at_stop_bar" in vehicle.get("line_pressure", {}):
+        return [("braked stop", _fmt(vehicle["line_pressure"]["brake_at_stop_bar"], 2) + " bar")]
+    if name == "shift_table":
+        return []
+    if name.startswith("trans_"):
+        return [("rolling radius", _fmt(vehicle.get("rolling_radius_m"), 4) + " m"),
+                ("accessory engine load", _fmt(acc.get("engine_load_W"), 0) + " W")] if name == "trans_gear_efficiency" else []
+    return []
+
+
+def build_report(
+    *,
+    vehicle: str,
+    kit_name: str,
+    kit_description: str,
+    results_csv: Path,
+    audit_csv: Path,
+    performance_csv: Path | None,
+    traces: Mapping[str, Path],
+    measured_traces: Mapping[str, pd.DataFrame] | None,
+    figures: Mapping[str, Path],
+    provenance_records: Sequence[Path],
+    kit_provenance_yaml: Path | None,
+    engine_attrs: Mapping,
+    tc_attrs: Mapping,
+    vehicle_json: Mapping,
+    kit_check: Mapping,
+    sim_parameters: Mapping[str, Any] | None = None,
+    band_pct: float = F.BAND_PCT,
+) -> str:
+    """Render the report; returns the HTML text (see the module docstring)."""
+    import xarray as xr
+
+    results = pd.read_csv(results_csv)
+    audit = pd.read_csv(audit_csv)
+    perf = pd.read_csv(performance_csv) if performance_csv and Path(performance_csv).is_file() else None
+    rows = verdict_rows(results, band_pct)
+    measured = [r for r in rows if r["status"]]
+    within = sum(r["status"] == "within" for r in measured)
+
+    runs = []
+    for key, path in traces.items():
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            ds = ds.load()
+        meas = (measured_traces or {}).get(key)
+        runs.append({
+            "key": key,
+            "title": ds.attrs.get("title", key),
+            "panel": F.png_data_uri(F.trace_panel(ds, ds.attrs.get("title", key), meas)),
+            "hist": F.png_data_uri(F.fuel_histograms(ds, ds.attrs.get("title", key))),
+            "has_measured": meas is not None,
+            "notes": {k: v for k, v in ds.attrs.items() if k.endswith(("_g", "_pct", "_s"))},
+        })
+
+    cols, arows, energy = audit_tables(audit)
+    closure = audit["energy_conservation_pct"].to_numpy(float) if "energy_conservation_pct" in audit else np.array([])
+    label = audit.apply(lambda r: f"{r.get('test_weight', '')} {r.get('cycle', '')} ph{r.get('phase', '')}", axis=1)
+    sink_cols = [c for c in energy if not c.startswith(("fuel", "brake_engine", "engine_brake", "engine_loss",
+                                                        "source", "total"))]
+    bar = None
+    if len(audit) and sink_cols:
+        bar = F.png_data_uri(F.energy_bar(audit.assign(label=label), sink_cols))
+
+    kp = kit_provenance(kit_provenance_yaml)
+    reconstructed = {f: v for f, v in kp["files"].items() if (v or {}).get("status") != "measured"}
+    figs = []
+    for name, path in figures.items():
+        prov_path = Path(str(path) + ".prov.json")
+        prov = _read_json(prov_path) if prov_path.is_file() else {}
+        figs.append({"name": name, "title": FIGURE_TITLES.get(name, name.replace("_", " ")),
+                     "uri": F.file_data_uri(path), "rule": prov.get("rule", ""),
+                     "function": prov.get("function", ""), "path": Path(path).as_posix(),
+                     "numbers": key_numbers(name, engine_attrs, vehicle_json, tc_attrs)})
+
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
+                             undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    html = env.get_template("report.html.j2").render(
+        vehicle=vehicle, kit_name=kit_name, kit_description=kit_description, version=_git_version(),
+        rows=rows, n_measured=len(measured), n_within=within, band_pct=band_pct,
+        error_chart=error_chart_uri(results), runs=runs,
+        closure_min=float(np.min(closure)) if closure.size else None,
+        closure_max=float(np.max(closure)) if closure.size else None,
+        audit_cols=cols, audit_rows=arows, energy_bar=bar,
+        perf=perf.to_dict("records") if perf is not None else [], perf_cols=list(perf.columns) if perf is not None else [],
+        figures=figs, provenance=provenance_entries(provenance_records), kit_prov=kp, reconstructed=reconstructed,
+        kit_files=kit_check.get("files", {}), sim_parameters=sim_parameters or {}, fmt=_fmt,
+    )
+    return html

@@ -1,0 +1,152 @@
+"""Report figures: deterministic matplotlib PNGs embedded as data URIs.
+
+Each function takes tables (pandas / xarray) and returns a Figure; the report
+embeds it with :func:`png_data_uri`. PNG metadata is fixed and no timestamp
+is written, so the same data give the same bytes.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 100, "font.size": 9, "axes.grid": True,
+                     "grid.alpha": 0.3, "svg.hashsalt": "teardown", "path.simplify": True})
+
+BAND_PCT = 3.0
+
+
+def png_data_uri(fig) -> str:
+    """Encode a figure as a ``data:image/png;base64,...`` URI and close it."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None}, bbox_inches="tight")
+    plt.close(fig)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def file_data_uri(path) -> str:
+    """Embed an existing PNG file."""
+    with open(path, "rb") as f:
+        return "data:image/png;base64," + base64.b64encode(f.read()).decode("ascii")
+
+
+def error_chart(rows: pd.DataFrame, band_pct: float = BAND_PCT):
+    """Model error against measured mpg per phase, with the ±band.
+
+    Parameters
+    ----------
+    rows : DataFrame
+        ``label``, ``error_pct`` and optionally ``measured_lo_pct``/``measured_hi_pct``
+        (the measured min and max relative to the measured average) [%].
+    """
+    n = len(rows)
+    fig, ax = plt.subplots(figsize=(8.5, 0.35 * n + 1.2))
+    y = np.arange(n)[::-1]
+    ax.axvspan(-band_pct, band_pct, color="tab:green", alpha=0.12, label=f"±{band_pct:g} %")
+    if "measured_lo_pct" in rows:
+        ax.hlines(y, rows["measured_lo_pct"], rows["measured_hi_pct"], color="0.4", lw=3, alpha=0.5,
+                  label="measured min–max")
+    err = rows["error_pct"].to_numpy(dtype=float)
+    colors = np.where(np.abs(err) <= band_pct, "tab:blue", "tab:red")
+    ax.scatter(err, y, c=colors, zorder=3, label="model − measured avg")
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_yticks(y, rows["label"])
+    lim = max(band_pct * 2, np.nanmax(np.abs(err)) * 1.15 if n else 1)
+    ax.set_xlim(-lim, lim)
+    ax.set_xlabel("model error in mpg [%]")
+    ax.set_ylim(-0.7, n - 0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    return fig
+
+
+def _first(ds, names):
+    for n in names:
+        if n in ds:
+            return ds[n]
+    return None
+
+
+def trace_panel(ds, title: str, measured: pd.DataFrame | None = None):
+    """Speed, engine speed, gear, converter slip, torque, fuel rate and cumulative fuel over time."""
+    t = ds["time_s"].values
+    panels = [
+        ("vehicle speed [mph]", [("target_speed_mph", "target"), ("vehicle_speed_mph", "model")],
+         [("vehicle_speed_mph", "test")]),
+        ("engine speed [rpm]", [("engine_speed_rpm", "model")], [("engine_speed_rpm", "test")]),
+        ("gear", [("gear", "model")], [("gear", "test")]),
+        ("converter slip [rpm]", [("tc_slip_rpm", "model")], [("tc_slip_rpm", "test")]),
+        ("torque [Nm]", [("engine_torque_Nm", "engine"), ("trans_output_torque_Nm", "trans. output / 10")], []),
+        ("fuel rate [g/s]", [("fuel_base_g_per_s", "map only"), ("fuel_g_per_s", "with transient terms")],
+         [("fuel_g_per_s", "test")]),
+        ("cumulative fuel [g]", [("cumulative_fuel_g", "model")], []),
+    ]
+    panels = [p for p in panels if any(v in ds for v, _ in p[1])]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9.5, 1.45 * len(panels) + 0.6), sharex=True)
+    axes = np.atleast_1d(axes)
+    for ax, (label, series, tests) in zip(axes, panels):
+        for var, name in series:
+            if var not in ds:
+                continue
+            y = ds[var].values.astype(float)
+            if var == "trans_output_torque_Nm":
+                y = y / 10.0
+            style = dict(lw=0.8)
+            if name == "target":
+                style = dict(lw=1.6, color="0.6")
+            ax.plot(t, y, label=name, drawstyle="steps-post" if var == "gear" else "default", **style)
+        if measured is not None:
+            for var, name in tests:
+                if var in measured:
+                    ax.plot(measured["time_s"], measured[var], lw=0.8, color="tab:red", alpha=0.8, label=name)
+        ax.set_ylabel(label, fontsize=8)
+        if len(ax.get_lines()) > 1:
+            ax.legend(loc="upper right", fontsize=7, ncol=3)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(title)
+    fig.align_ylabels(axes)
+    return fig
+
+
+def fuel_histograms(ds, title: str):
+    """Where the fuel goes: by vehicle speed bin and by cycle-time bin."""
+    t = ds["time_s"].values
+    dt = np.gradient(t)
+    fuel_g = ds["fuel_g_per_s"].values * dt
+    v = ds["vehicle_speed_mph"].values
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9.5, 2.6))
+    vb = np.arange(0, max(10.0, np.nanmax(v)) + 5, 5)
+    a.hist(v, bins=vb, weights=fuel_g, color="tab:blue")
+    a.set_xlabel("vehicle speed [mph]")
+    a.set_ylabel("fuel [g]")
+    a.set_title("fuel by vehicle speed", fontsize=9)
+    tb = np.linspace(t[0], t[-1], 31)
+    b.hist(t, bins=tb, weights=fuel_g, color="tab:orange")
+    b.set_xlabel("cycle time [s]")
+    b.set_title("fuel by cycle time", fontsize=9)
+    fig.suptitle(title, fontsize=9)
+    return fig
+
+
+def energy_bar(table: pd.DataFrame, sinks: list[str], title: str = "Where the brake energy goes"):
+    """Stacked bar of energy sinks per run [MJ]."""
+    fig, ax = plt.subplots(figsize=(9.5, 0.45 * len(table) + 1.6))
+    left = np.zeros(len(table))
+    cmap = plt.get_cmap("tab20")
+    y = np.arange(len(table))[::-1]
+    for i, s in enumerate(sinks):
+        vals = table[s].to_numpy(dtype=float) / 1e6
+        ax.barh(y, vals, left=left, color=cmap(i % 20), label=s.removesuffix("_J").replace("_", " "))
+        left = left + np.where(np.isfinite(vals), vals, 0.0)
+    ax.set_yticks(y, table["label"])
+    ax.set_xlabel("energy [MJ]")
+    ax.set_title(title, fontsize=9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12 - 0.02 * (12 / max(len(table), 1))),
+              ncol=4, fontsize=7)
+    return fig

@@ -1,0 +1,139 @@
+"""The report page: built from synthetic stage outputs, deterministic,
+self-contained, and checked in a real (headless Chromium) browser."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+
+from pipeline.provenance import Event, write_png, write_provenance
+from reporting.build import build_report
+
+ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
+
+
+def stage_outputs(tmp: Path) -> dict:
+    results = pd.DataFrame([
+        ("heavy", "udds", 1, 3.59, 400.0, 0.14, 25.6, 345.0, 25.0, 25.5, 26.0, 0.39, 0.1, 20, 18),
+        ("heavy", "udds", 2, 3.86, 480.0, 0.17, 22.7, 390.0, 21.0, 21.5, 22.0, 5.58, 0.0, 25, 24),
+        ("light", "udds", 1, 3.59, 380.0, 0.13, 27.0, 330.0, None, None, None, None, 0.2, 20, 18),
+    ], columns=["test_weight", "cycle", "phase", "distance_mi", "fuel_g", "fuel_gal", "mpg", "co2_g_per_mi",
+                "mpg_min", "mpg_avg", "mpg_max", "error_pct", "pct_time_off_trace_2mph", "upshifts", "downshifts"])
+    results.to_csv(tmp / "results.csv", index=False)
+    audit = pd.DataFrame({"test_weight": ["heavy", "heavy"], "cycle": ["udds", "udds"], "phase": [1, 2],
+                          "fuel_J": [1.7e7, 2.0e7], "engine_brake_J": [4.0e6, 5.0e6], "road_load_A_J": [1e6, 1.2e6],
+                          "brakes_J": [2e6, 2.5e6], "accessory_J": [1e6, 1.3e6],
+                          "energy_conservation_pct": [100.0001, 99.9999]})
+    audit.to_csv(tmp / "audit.csv", index=False)
+    pd.DataFrame({"test_weight": ["heavy"], "zero_to_sixty_s": [9.1]}).to_csv(tmp / "performance.csv", index=False)
+    t = np.arange(0, 100, 0.1)
+    v = 20 * np.sin(t / 30) ** 2
+    ds = xr.Dataset({"target_speed_mph": ("time_s", v), "vehicle_speed_mph": ("time_s", v * 0.99),
+                     "engine_speed_rpm": ("time_s", 800 + 50 * v), "gear": ("time_s", 1 + (v > 10).astype(int)),
+                     "fuel_g_per_s": ("time_s", 0.2 + 0.05 * v), "fuel_base_g_per_s": ("time_s", 0.2 + 0.045 * v),
+                     "cumulative_fuel_g": ("time_s", np.cumsum(0.2 + 0.05 * v) * 0.1)},
+                    coords={"time_s": t}, attrs={"title": "heavy · udds"})
+    (tmp / "traces").mkdir()
+    ds.to_netcdf(tmp / "traces" / "heavy_udds.nc", engine="netcdf4")
+    raw = tmp / "engine_map.csv"
+    raw.write_text("speed_rpm,torque_Nm\n1000,10\n")
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    write_png(tmp / "engine_fuel_map.png", fig)
+    write_provenance(tmp / "engine_fuel_map.png", rule="engine_figures", function="pipeline.engine_map.plot",
+                     inputs={"raw": raw})
+    nc = tmp / "engine.nc"
+    nc.write_text("x")
+    write_provenance(nc, rule="engine_map", function="pipeline.engine_map.grid_fuel_map", inputs={"raw": raw},
+                     params={"grid": 50}, events=[Event("dropped", "engine_map.csv line 57", "derated: throttle 91 %")])
+    (tmp / "provenance.yaml").write_text(
+        "files:\n  engine_map.csv: {status: reconstructed, notice: 'modelled, not measured'}\n"
+        "parameters:\n  - {name: peak_torque_Nm, value: 259, unit: Nm, origin: brief, source: BRIEF, reason: ''}\n"
+        "calibration: []\n")
+    return dict(
+        vehicle="testcar", kit_name="Test car", kit_description="synthetic",
+        results_csv=tmp / "results.csv", audit_csv=tmp / "audit.csv", performance_csv=tmp / "performance.csv",
+        traces={"heavy_udds": tmp / "traces" / "heavy_udds.nc"}, measured_traces={},
+        figures={"engine_fuel_map": tmp / "engine_fuel_map.png"},
+        provenance_records=[tmp / "engine.nc.prov.json"], kit_provenance_yaml=tmp / "provenance.yaml",
+        engine_attrs={"peak_torque_Nm": 259.0, "peak_torque_speed_rpm": 4400.0}, tc_attrs={"stall_k_factor": 140.0},
+        vehicle_json={"inertia": {"total_kgm2": 0.2}},
+        kit_check={"files": {"engine_map": {"path": "raw/fev/testcar/engine_map.csv", "sha256": "ab" * 32}}},
+    )
+
+
+@pytest.fixture
+def report_html(tmp_path):
+    return build_report(**stage_outputs(tmp_path)), tmp_path
+
+
+def test_report_has_every_section_and_row(report_html):
+    html, _ = report_html
+    for anchor in ("verdict", "differences", "inputs", "audit", "energy"):
+        assert f'id="{anchor}"' in html
+    assert html.count('class="phase-row"') == 3  # one row per test weight, cycle and phase
+    assert "1 of 2" in html  # 0.39 % is within ±3 %, 5.58 % is not
+    assert "not measured (prediction)" in html
+    assert "derated: throttle 91 %" in html  # the dropped point reaches the audit trail
+    assert "Reconstructed data" in html and "modelled, not measured" in html
+
+
+def test_report_is_self_contained(report_html):
+    html, _ = report_html
+    assert not re.search(r'(src|href)="(https?:)?//', html)
+    assert "http://" not in html and "https://" not in html
+    assert all(src.startswith(("data:image/png;base64,", "#")) for src in re.findall(r'src="([^"]+)"', html))
+
+
+def test_report_is_deterministic(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    a = build_report(**stage_outputs(tmp_path / "a"))
+    b = build_report(**stage_outputs(tmp_path / "b"))
+    # identical apart from the folder the inputs sat in
+    assert a.replace(str(tmp_path / "a"), "X") == b.replace(str(tmp_path / "b"), "X")
+
+
+def chromium() -> str | None:
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.mark.browser
+def test_report_renders_in_chromium(report_html):
+    """Headless Chromium: loads, no console errors, a row per phase, every image decoded."""
+    if chromium() is None:
+        pytest.skip("Debian's chromium is not installed (.ci/run installs it)")
+    sync_api = pytest.importorskip("playwright.sync_api")
+    html, tmp = report_html
+    page_path = tmp / "report.html"
+    page_path.write_text(html, encoding="utf-8")
+    ARTIFACTS.mkdir(exist_ok=True)
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium(), args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        errors = []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.on("request", lambda r: errors.append(f"external request {r.url}")
+                if not r.url.startswith(("file:", "data:")) else None)
+        page.goto(page_path.as_uri())
+        page.wait_for_load_state("load")
+        assert page.title().startswith("Test car")
+        assert page.locator("tr.phase-row").count() == 3
+        decoded = page.evaluate("Array.from(document.images).map(i => i.complete && i.naturalWidth > 0)")
+        assert decoded and all(decoded)
+        assert page.get_attribute("body", "data-images-ok") == "true"
+        page.screenshot(path=str(ARTIFACTS / "report_synthetic.png"), full_page=False)
+        browser.close()
+    assert errors == []

@@ -1,0 +1,53 @@
+# The validation report: reports/<vehicle>.html, one self-contained page.
+
+REPORT_FIGURES = ["engine_fuel_map", "engine_bsfc_map", "engine_operating_area", "engine_max_torque",
+                  "engine_spindown", "trans_gear_efficiency", "trans_spin_loss", "tc_curves", "line_pressure",
+                  "coastdown", "shift_table"]
+
+
+def report_traces(wildcards):
+    kit = load_kit(wildcards.vehicle)
+    return [f"reports/{wildcards.vehicle}/traces/{tw}_{c}.nc"
+            for tw, w in kit.config.test_weights.items() for c in w.cycles.value]
+
+
+def report_provenance(wildcards):
+    v = wildcards.vehicle
+    derived = [f"derived/{v}/{n}" for n in ("kit_check.json", "engine.nc", "transmission.nc",
+                                            "torque_converter.nc", "vehicle.json", "test_results.csv")]
+    parts = [p for p in vehicle_json_parts(wildcards)]
+    figs = [f"derived/{v}/figures/{n}.png" for n in REPORT_FIGURES]
+    cycles = [cycle_csv(v, c) for c in kit_cycles(v)]
+    return [p + ".prov.json" for p in derived + parts + figs + cycles]
+
+
+def kit_provenance_yaml(wildcards):
+    p = load_kit(wildcards.vehicle).kit_dir / "provenance.yaml"
+    return [str(p)] if p.is_file() else []
+
+
+rule report:
+    input:
+        results="reports/{vehicle}/results.csv",
+        audit="reports/{vehicle}/audit.csv",
+        performance="reports/{vehicle}/performance.csv",
+        traces=report_traces,
+        figures=expand("derived/{{vehicle}}/figures/{name}.png", name=REPORT_FIGURES),
+        provenance=report_provenance,
+        engine="derived/{vehicle}/engine.nc",
+        converter="derived/{vehicle}/torque_converter.nc",
+        vehicle_json="derived/{vehicle}/vehicle.json",
+        kit_check=KIT_CHECK,
+        vehicle_yaml=kit_file("vehicle"),
+        kit_provenance=kit_provenance_yaml,
+        code=code("reporting/build.py", "reporting/figures.py", "reporting/templates/report.html.j2",
+                  "workflow/scripts/report.py"),
+    output:
+        html="reports/{vehicle}.html",
+    params:
+        band_pct=lambda w: config.get("report", {}).get("band_pct", 3.0),
+        figure_names=REPORT_FIGURES,
+    log:
+        "logs/{vehicle}/report.log",
+    script:
+        "../scripts/report.py"

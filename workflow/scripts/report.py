@@ -1,0 +1,55 @@
+"""Render reports/<vehicle>.html from the stages' outputs."""
+
+import json
+from pathlib import Path
+
+import xarray as xr
+
+from pipeline.kit import load_kit
+from pipeline.provenance import write_text
+from pipeline.readers import read_trace
+from pipeline.workflow import run
+from reporting.build import build_report
+
+
+def main(smk):
+    kit = load_kit(smk.wildcards.vehicle)
+    traces = {Path(p).stem: Path(p) for p in smk.input.traces}
+    measured = {}
+    for test_id in kit.trace_files():
+        df, _ = read_trace(kit, test_id)
+        measured[test_id] = df.reset_index(drop=True)
+    with xr.open_dataset(smk.input.engine, engine="netcdf4") as ds:
+        engine_attrs = dict(ds.attrs)
+    with xr.open_dataset(smk.input.converter, engine="netcdf4") as ds:
+        tc_attrs = dict(ds.attrs)
+    with open(smk.input.vehicle_json, encoding="utf-8") as f:
+        vehicle_json = json.load(f)
+    with open(smk.input.kit_check, encoding="utf-8") as f:
+        kit_check = json.load(f)
+    sim = kit.config.simulation
+    sim_params = {}
+    if hasattr(sim, "sources"):
+        dumped = sim.model_dump()
+
+        def value(path):
+            v = dumped
+            for part in path.split("."):
+                v = v[part]
+            return v
+
+        sim_params = {k: {"value": value(k), "source": s} for k, s in sim.sources().items()}
+    html = build_report(
+        vehicle=kit.vehicle, kit_name=kit.config.name, kit_description=kit.config.description,
+        results_csv=Path(smk.input.results), audit_csv=Path(smk.input.audit),
+        performance_csv=Path(smk.input.performance), traces=traces, measured_traces=measured,
+        figures={n: Path(p) for n, p in zip(smk.params.figure_names, smk.input.figures)},
+        provenance_records=[Path(p) for p in smk.input.provenance],
+        kit_provenance_yaml=Path(smk.input.kit_provenance[0]) if smk.input.kit_provenance else None,
+        engine_attrs=engine_attrs, tc_attrs=tc_attrs, vehicle_json=vehicle_json, kit_check=kit_check,
+        sim_parameters=sim_params, band_pct=smk.params.band_pct,
+    )
+    write_text(smk.output.html, html)
+
+
+run(snakemake, main)  # noqa: F821
