@@ -1,4 +1,8 @@
-"""Command line: ``python -m pipeline check <vehicle>`` validates a kit, building nothing."""
+"""Command line.
+
+``python -m pipeline check <vehicle>`` validates a kit, building nothing;
+``python -m pipeline new <vehicle>`` scaffolds an empty kit.
+"""
 
 from __future__ import annotations
 
@@ -17,7 +21,9 @@ def check(vehicle: str, root: Path) -> int:
     try:
         kit = load_kit(vehicle, root)
     except KitError as e:
-        print(f"FAIL {e}")
+        for problem in [e, *e.others]:
+            print(f"FAIL {problem}")
+        print(f"{vehicle}: vehicle.yaml has {1 + len(e.others)} problem(s); fix them first")
         return 1
     problems = validate(kit)
     for kind in KIT_FILES:
@@ -43,9 +49,25 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("check", help="validate a kit without building anything")
     p.add_argument("vehicle")
     p.add_argument("--root", type=Path, default=Path("."), help="project folder holding raw/ (default: .)")
+    p = sub.add_parser("new", help="scaffold an empty kit: every file's header and a commented vehicle.yaml")
+    p.add_argument("vehicle")
+    p.add_argument("--gears", type=int, default=6, help="number of forward gears (default 6)")
+    p.add_argument("--root", type=Path, default=Path("."), help="project folder holding raw/ (default: .)")
     args = parser.parse_args(argv)
     if args.command == "check":
         return check(args.vehicle, args.root)
+    if args.command == "new":
+        from pipeline.scaffold import scaffold
+
+        try:
+            written = scaffold(args.vehicle, args.root, args.gears)
+        except FileExistsError as e:
+            print(f"FAIL {e}")
+            return 1
+        for path in written:
+            print(f"wrote {path.as_posix()}")
+        print(f"next: fill them in, then python -m pipeline check {args.vehicle}")
+        return 0
     return 2
 
 

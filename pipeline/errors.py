@@ -29,6 +29,7 @@ class KitError(ValueError):
         self.column = column
         self.line = line
         self.found = found
+        self.others: list[KitError] = []  # further problems found in the same pass
         where = [self.file]
         if line is not None:
             where.append(f"line {line}")

@@ -311,33 +311,39 @@ def parse_vehicle_yaml(path: str | Path) -> VehicleConfig:
     try:
         return VehicleConfig.model_validate(data)
     except ValidationError as e:
-        # a typo shows as an unknown key *and* a missing one: report the typo
+        # a typo shows as an unknown key *and* a missing one: report the typo first
         errors = sorted(e.errors(), key=lambda err: err["type"] != "extra_forbidden")
-        err = errors[0]
-        loc = tuple(err["loc"])
-        parts = [str(p) for p in loc if not (isinstance(p, str) and "[" in p)]
-        if parts and parts[-1] == "value" and err["type"] != "extra_forbidden":
-            parts = parts[:-1]  # the Quantity wrapper is an implementation detail
-        key = ".".join(parts) or "(top level)"
-        if err["type"] == "extra_forbidden":
-            parent = loc[:-1]
-            allowed = _allowed_keys(parent)
-            close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
-            expected = "a known key"
-            if close:
-                expected += f" (did you mean '{close[0]}'?)"
-            elif allowed:
-                expected += f" (one of {', '.join(allowed)})"
-            raise KitError(path, expected, column=key, line=_loc_line(lines, loc), found=loc[-1]) from None
-        if err["type"] == "missing":
-            raise KitError(path, "this required key", column=key, line=_loc_line(lines, loc[:-1]),
-                           found="missing") from None
-        found = err.get("input")
-        if isinstance(found, (dict, list)) and len(repr(found)) > 80:
-            found = None
-        msg = err["msg"].removeprefix("Value error, ").removeprefix("Input should be ")
-        raise KitError(path, msg, column=key, line=_loc_line(lines, loc),
-                       found=found) from None
+        found = [_kit_error(path, lines, err) for err in errors]
+        first = found[0]
+        first.others = found[1:]
+        raise first from None
+
+
+def _kit_error(path: Path, lines: dict[tuple, int], err: Mapping[str, Any]) -> KitError:
+    """One pydantic error as a KitError naming the key path and its line."""
+    loc = tuple(err["loc"])
+    parts = [str(p) for p in loc if not (isinstance(p, str) and "[" in p)]
+    if err["type"] != "extra_forbidden":
+        parts = [p for p in parts if p != "value"]  # the Quantity wrapper is an implementation detail
+    key = ".".join(parts) or "(top level)"
+    if err["type"] == "extra_forbidden":
+        allowed = _allowed_keys(loc[:-1])
+        close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
+        expected = "a known key"
+        if close:
+            expected += f" (did you mean '{close[0]}'?)"
+        elif allowed:
+            expected += f" (one of {', '.join(allowed)})"
+        return KitError(path, expected, column=key, line=_loc_line(lines, loc), found=loc[-1])
+    if err["type"] == "missing":
+        return KitError(path, "this required key", column=key, line=_loc_line(lines, loc[:-1]), found="missing")
+    found = err.get("input")
+    if isinstance(found, (dict, list)) and len(repr(found)) > 80:
+        found = None
+    msg = err["msg"].removeprefix("Value error, ").removeprefix("Input should be ")
+    if err.get("input", 0) is None:
+        msg = "a value (it is empty)"
+    return KitError(path, msg, column=key, line=_loc_line(lines, loc), found=found)
 
 
 def _allowed_keys(parent: tuple) -> list[str]:

@@ -217,3 +217,21 @@ def test_check_command_exit_codes(tiny_kit, capsys):
     assert main(["check", VEHICLE, "--root", str(tiny_kit)]) == 1
     out = capsys.readouterr().out
     assert "engine_map.csv, line 3" in out and "line_pressure.csv, line 3" in out  # every problem listed
+
+
+def test_scaffold_writes_every_header_and_check_lists_what_is_missing(tmp_path, capsys):
+    from pipeline.__main__ import main
+    from pipeline.kit import KIT_FILES
+
+    assert main(["new", "newcar", "--root", str(tmp_path), "--gears", "8"]) == 0
+    for kind, (lab, name) in KIT_FILES.items():
+        assert (tmp_path / "raw" / lab / "newcar" / name).is_file()
+    header = (tmp_path / "raw" / "fev" / "newcar" / "engine_map.csv").read_text()
+    assert header == "speed_rpm,torque_Nm,fuel_g_per_s,throttle_pct,kind\n"
+    capsys.readouterr()
+    assert main(["check", "newcar", "--root", str(tmp_path)]) == 1
+    out = capsys.readouterr().out
+    assert "column 'engine.idle_speed_rpm': expected a value (it is empty)" in out
+    assert "transmission.gear_ratios.7" in out  # 8 gears asked for, each to fill in
+    # never overwrites a kit
+    assert main(["new", "newcar", "--root", str(tmp_path)]) == 1
