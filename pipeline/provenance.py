@@ -153,6 +153,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        os.chmod(tmp_path, 0o644)  # mkstemp makes 0600; derived files are for everyone to read
         os.replace(tmp_path, path)
     except BaseException:
         tmp_path.unlink(missing_ok=True)

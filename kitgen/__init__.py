@@ -1,0 +1,1 @@
+"""Deterministic generators of reconstructed and synthetic teardown kits."""
