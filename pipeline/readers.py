@@ -242,8 +242,9 @@ SPECS: dict[str, Spec] = {s.kind: s for s in [
         increasing="time_s", min_rows=2),
     Spec("coastdown_drive", "chassis-dyno coastdown in drive", (
         Col("time_s", lo=0.0), Col("vehicle_speed_mph", **MPH), Col("gear", **GEAR),
-        Col("test_weight", dtype="str")),
-        increasing="time_s", group=("test_weight",), checks=(_test_weight_col,), min_rows=10),
+        Col("test_weight", dtype="str"),
+        Col("run", dtype="int", lo=1, required=False, meaning="run number, for several coastdowns at one weight")),
+        increasing="time_s", group=("test_weight", "run"), checks=(_test_weight_col,), min_rows=10),
     Spec("shift_points", "upshifts on the road, downshifts on the dyno", (
         Col("pedal_pct", **PCT), Col("direction", dtype="str", choices=("up", "down")),
         Col("from_gear", **GEAR), Col("to_gear", **GEAR), Col("vehicle_speed_mph", lo=0.0, hi=250.0, lo_open=True)),
@@ -440,7 +441,8 @@ def read_csv(path: str | Path, spec: Spec | str, kit: Kit | None = None, column_
                            column=spec.key[0], line=int(twin[1]),
                            found=tuple(out.loc[twin[1], list(spec.key)].tolist()))
     if spec.increasing:
-        groups = [out] if not spec.group else [g for _, g in out.groupby(list(spec.group), sort=False)]
+        by = [c for c in spec.group if c in out]  # optional grouping columns may be absent
+        groups = [out] if not by else [g for _, g in out.groupby(by, sort=False)]
         for g in groups:
             t = g[spec.increasing].to_numpy(dtype=float)
             steps = np.diff(t)
