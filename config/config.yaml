@@ -5,3 +5,19 @@
 # downloading EPA's schedules; null downloads. `make report` sets it to ../shared/data/cycles when present.
 cycles_mirror: null
 cycles_download_timeout_s: 60
+
+# Engine inputs (docs/engine.md)
+engine:
+  speed_step_rpm: 50          # fuel-map grid resolution
+  torque_step_Nm: 5
+  idle_margin_frac: 0.1       # grid starts this fraction below idle speed
+  speed_margin_frac: 0.05     # ... and ends this fraction above the top mapped speed
+  torque_margin_frac: 0.05    # torque axis from below the lowest motoring to above the highest max torque
+  fit_degree: 2               # the loose surface fit that estimates the grid edges
+  edge_points_per_side: 12
+  n_neighbours: 8             # points used to extrapolate fuel onto the new max-torque curve
+  throttle_tolerance_pct: 2.0 # full-load points this far below the car's full-load throttle are derated
+  idle_torque_Nm: 0.0         # brake torque of the kit's idle fuel point
+  wot_merge_tol_rpm: 25.0
+  spindown_end_speed_rpm: 500.0
+  converter_inertia_k: 0.25   # J = k m r^2 reproduces the study's converter estimate

@@ -1,0 +1,85 @@
+"""Rule engine_inertia: parts/inertia.json (spin-down fit, converter estimate) and figures/engine_spindown.png."""
+
+import logging
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from pipeline import inertia  # noqa: E402
+from pipeline.kit import load_kit  # noqa: E402
+from pipeline.provenance import Event, write_json, write_png, write_provenance  # noqa: E402
+from pipeline.readers import read  # noqa: E402
+from pipeline.workflow import run  # noqa: E402
+
+log = logging.getLogger("engine_inertia")
+
+
+def main(smk):
+    kit = load_kit(smk.wildcards.vehicle)
+    df, meta = read(kit, "engine_spindown")
+    inertia.check_spindown(df, meta["file"])
+    end_rpm = float(smk.params.end_speed_rpm)
+    fit = inertia.fit_spindown_inertia(df["time_s"], df["speed_rpm"], df["torque_Nm"], end_rpm, meta["file"])
+    tc = kit.config.torque_converter
+    k = float(smk.params.converter_k)
+    tc_total = inertia.converter_inertia_kgm2(tc.mass_kg.value, tc.diameter_m.value, k)
+    entries = inertia.inertia_entries(fit.inertia_kgm2, tc_total, tc.impeller_share.value)
+    log.info("spin-down fit: %.4f kg m2 over %d samples (rms %.1f rpm); converter %.4f kg m2; engine %.4f kg m2",
+             fit.inertia_kgm2, fit.n_points, fit.rms_error_rpm, tc_total, entries["engine_kgm2"])
+
+    lines = df.index.to_numpy()
+    events = []
+    if fit.start_index > 0:
+        events.append(Event("dropped", f"{meta['file']} lines {lines[0]}-{lines[fit.start_index - 1]}",
+                            "before the peak speed: not part of the free spin-down",
+                            {"n_rows": fit.start_index}))
+    if fit.end_index < len(df) - 1:
+        events.append(Event("dropped", f"{meta['file']} lines {lines[fit.end_index + 1]}-{lines[-1]}",
+                            f"below {end_rpm:g} rpm: the fit matches the spin-down down to that speed only",
+                            {"n_rows": len(df) - 1 - fit.end_index}))
+    events.append(Event("estimated", "torque converter inertia",
+                        f"from mass and diameter as J = k m r^2 with k = {k:g}, split {tc.impeller_share.value:.4g} "
+                        "impeller / rest turbine",
+                        {"mass_kg": tc.mass_kg.value, "diameter_m": tc.diameter_m.value, "k": k,
+                         "tc_total_kgm2": tc_total}))
+    write_json(smk.output.part, {"inertia": entries})
+    inputs = {"engine_spindown": meta["file"], "vehicle": str(kit.yaml_path)}
+    params = {"end_speed_rpm": end_rpm, "converter_k": k, "fit_start_line": int(lines[fit.start_index]),
+              "fit_end_line": int(lines[fit.end_index]), "fit_rms_error_rpm": fit.rms_error_rpm,
+              "fit_speed0_rpm": fit.speed0_rpm,
+              "fit_n_points": fit.n_points}
+    sources = {"torque_converter.mass_kg": tc.mass_kg.source, "torque_converter.diameter_m": tc.diameter_m.source,
+               "torque_converter.impeller_share": tc.impeller_share.source}
+    write_provenance(smk.output.part, rule=smk.rule, function="pipeline.inertia.fit_spindown_inertia",
+                     inputs=inputs, params=params, events=events, sources=sources)
+
+    t = df["time_s"].to_numpy(float)
+    n = df["speed_rpm"].to_numpy(float)
+    q = df["torque_Nm"].to_numpy(float)
+    w = slice(fit.start_index, fit.end_index + 1)
+    sim = inertia.simulate_spindown(t[w], q[w], fit.inertia_kgm2, fit.speed0_rpm)
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True, height_ratios=(3, 1.4))
+    ax.plot(t, n, ".", ms=2.5, color="0.5", label="logged speed")
+    ax.plot(t[w], sim, "-", color="C3", lw=1.5, label=f"simulated, J = {fit.inertia_kgm2:.4f} kg·m²")
+    ax.axhline(end_rpm, color="k", ls=":", lw=1)
+    ax.text(t[-1], end_rpm, f" {end_rpm:g} rpm (fit end)", va="bottom", ha="right", fontsize=8)
+    ax.set_ylabel("engine speed [rpm]")
+    ax.set_title(f"{kit.config.name}: ignition-off spin-down in park")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax2.plot(t, q, "-", color="C0", lw=1)
+    ax2.set_ylabel("CAN torque [Nm]")
+    ax2.set_xlabel("time [s]")
+    ax2.grid(alpha=0.3)
+    ax2.set_xlim(t[0], t[-1])
+    fig.tight_layout()
+    write_png(smk.output.figure, fig)
+    write_provenance(smk.output.figure, rule=smk.rule, function="workflow/scripts/engine_inertia.py",
+                     inputs=inputs, params={"inertia_kgm2": fit.inertia_kgm2, "rms_error_rpm": fit.rms_error_rpm,
+                                            "max_abs_error_rpm": float(np.max(np.abs(sim - n[w])))})
+
+
+run(snakemake, main)  # noqa: F821

@@ -1,0 +1,92 @@
+"""Rule engine_map: derived/<vehicle>/engine.nc (gridded fuel in vehicle fuel, BSFC, torque curves)."""
+
+import json
+import logging
+
+from pipeline import engine_map as em
+from pipeline.kit import load_kit
+from pipeline.provenance import write_netcdf, write_provenance
+from pipeline.readers import read
+from pipeline.workflow import run
+
+log = logging.getLogger("engine_map")
+
+
+def main(smk):
+    kit = load_kit(smk.wildcards.vehicle)
+    df, meta = read(kit, "engine_map")
+    wot, wmeta = read(kit, "wot_dyno")
+    eng = kit.config.engine
+    fuels = kit.config.fuels
+    map_fuel, veh_fuel = fuels[eng.map_fuel.value], fuels["vehicle"]
+    idle = eng.idle_fuel_g_per_s
+    inputs = {"engine_map": meta["file"], "wot_dyno": wmeta["file"], "vehicle": str(kit.yaml_path),
+              "inertia": smk.input.inertia}
+    ratio = None
+    if idle.instrument == "fuel_meter":
+        with open(smk.input.fuel_meter, encoding="utf-8") as f:
+            ratio = float(json.load(f)["fuel_meter_ratio"])
+        inputs["fuel_meter"] = smk.input.fuel_meter
+    idle_map = em.idle_fuel_on_map_basis(idle.value, instrument=idle.instrument,
+                                         fuel_lhv_MJ_per_kg=fuels[idle.fuel].lhv_MJ_per_kg.value,
+                                         map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
+                                         fuel_meter_ratio=ratio)
+    grid = dict(smk.params.grid)
+    grid["fit_degree"] = int(grid["fit_degree"])
+    grid["edge_points_per_side"] = int(grid["edge_points_per_side"])
+    grid["n_neighbours"] = int(grid["n_neighbours"])
+    r = em.build_engine_map(df, wot, idle_speed_rpm=eng.idle_speed_rpm.value, idle_fuel_map_g_per_s=idle_map,
+                            full_load_throttle_pct=eng.full_load_throttle_pct.value,
+                            map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
+                            vehicle_fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value,
+                            file=meta["file"], wot_file=wmeta["file"], **grid)
+    firing = df.loc[df["kind"].astype(str) != "motoring", "speed_rpm"]
+    keys = em.key_numbers(r.dataset, fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value,
+                          map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value, max_torque=r.max_torque,
+                          firing_speed_range_rpm=(float(firing.min()), float(firing.max())))
+    with open(smk.input.inertia, encoding="utf-8") as f:
+        inertia = json.load(f)["inertia"]
+
+    ds = r.dataset
+    ds.attrs.update({
+        "title": f"{kit.config.name}: engine fuel map and torque curves",
+        "vehicle": kit.vehicle,
+        "fuel_name": veh_fuel.name,
+        "fuel_lhv_MJ_per_kg": float(veh_fuel.lhv_MJ_per_kg.value),
+        "map_fuel_name": map_fuel.name,
+        "map_fuel_lhv_MJ_per_kg": float(map_fuel.lhv_MJ_per_kg.value),
+        "idle_speed_rpm": float(eng.idle_speed_rpm.value),
+        "idle_fuel_g_per_s": float(em.convert_fuel_by_energy(idle_map, map_fuel.lhv_MJ_per_kg.value,
+                                                             veh_fuel.lhv_MJ_per_kg.value)),
+        "inertia_kgm2": float(inertia["engine_kgm2"]),
+        "inertia_total_kgm2": float(inertia["total_kgm2"]),
+        "displacement_L": float(eng.displacement_L.value),
+        "full_load_throttle_pct": float(eng.full_load_throttle_pct.value),
+        "surface_fit_degree": int(r.degree_used),
+        "max_torque_points_json": json.dumps(
+            [{"speed_rpm": float(s), "torque_Nm": float(t), "source": src}
+             for s, t, src in zip(r.max_torque["speed_rpm"], r.max_torque["torque_Nm"], r.max_torque["source"])],
+            sort_keys=True),
+        **{k: float(v) for k, v in keys.items()},
+    })
+    for e in r.events:
+        log.info("%s: %s (%s)", e.action, e.what, e.reason)
+    log.info("grid %d x %d (%g-%g rpm, %g-%g Nm); peak %.1f Nm @ %g rpm, %.1f kW @ %g rpm; min BSFC %.1f g/kWh "
+             "(%.1f map fuel), peak efficiency %.3f", ds.sizes["speed_rpm"], ds.sizes["torque_Nm"],
+             ds.speed_rpm[0], ds.speed_rpm[-1], ds.torque_Nm[0], ds.torque_Nm[-1], keys["peak_torque_Nm"],
+             keys["peak_torque_speed_rpm"], keys["peak_power_kW"], keys["peak_power_speed_rpm"],
+             keys["min_bsfc_g_per_kWh"], keys["min_bsfc_map_fuel_g_per_kWh"], keys["peak_efficiency"])
+    write_netcdf(smk.output.nc, ds)
+    sources = {"engine.idle_speed_rpm": eng.idle_speed_rpm.source, "engine.idle_fuel_g_per_s": idle.source,
+               "engine.full_load_throttle_pct": eng.full_load_throttle_pct.source,
+               "engine.displacement_L": eng.displacement_L.source,
+               "fuels.vehicle.lhv_MJ_per_kg": veh_fuel.lhv_MJ_per_kg.source,
+               f"fuels.{eng.map_fuel.value}.lhv_MJ_per_kg": map_fuel.lhv_MJ_per_kg.source}
+    params = {**grid, "idle_fuel_instrument": idle.instrument, "idle_fuel_fuel": idle.fuel,
+              "idle_fuel_as_given_g_per_s": idle.value, "fuel_meter_ratio": ratio,
+              "idle_fuel_map_basis_g_per_s": idle_map, "surface_fit_degree_used": r.degree_used}
+    write_provenance(smk.output.nc, rule=smk.rule, function="pipeline.engine_map.build_engine_map", inputs=inputs,
+                     params=params, events=r.events, sources=sources)
+
+
+run(snakemake, main)  # noqa: F821
