@@ -8,8 +8,8 @@ cycles_download_timeout_s: 60
 
 # Engine inputs (docs/engine.md)
 engine:
-  speed_step_rpm: 50          # fuel-map grid resolution
-  torque_step_Nm: 5
+  speed_step_rpm: 50.0          # fuel-map grid resolution
+  torque_step_Nm: 5.0
   idle_margin_frac: 0.1       # grid starts this fraction below idle speed
   speed_margin_frac: 0.05     # ... and ends this fraction above the top mapped speed
   torque_margin_frac: 0.05    # torque axis from below the lowest motoring to above the highest max torque
