@@ -21,3 +21,26 @@ engine:
   wot_merge_tol_rpm: 25.0
   spindown_end_speed_rpm: 500.0
   converter_inertia_k: 0.25   # J = k m r^2 reproduces the study's converter estimate
+
+# Driveline and vehicle inputs (docs/driveline.md)
+driveline:
+  rolling_radius_factor: 0.98       # rolling / unloaded tire radius when the kit gives no radius
+  line_pressure_breakpoints: 10
+  tc_speed_ratio_step: 0.01
+  tc_extrapolation_span: 0.2        # lowest span of tested SR used to extrapolate to stall
+  tc_capacity_degree: 1
+  tc_torque_ratio_degree: 1
+  tc_min_torque_fraction: 0.02
+  tc_backdrive_torque_ratio: 0.98   # study: back-drive torque ratio
+  tc_backdrive_k_gain: 1.7          # study: back-drive K = drive K mirrored about SR 1, raised 70 %
+  tc_coupling_k_multiple: 7.5       # study: K at SR 1 = 7.5 x the highest drive K
+  trans_speed_max_rpm: 7000.0
+  trans_speed_step_rpm: 250.0
+  trans_torque_max_Nm: null         # null: the highest tested input torque
+  trans_torque_step_Nm: 10.0
+  trans_pressure_step_bar: 1.0
+  trans_efficiency_floor: 0.5
+  trans_spin_speed_degree: 2
+  oil_temp_C: 93.0                  # warm oil for the coastdown model
+  coast_mass_factor: 1.015          # effective mass = ETW x 1.015
+  coast_engine_torque_Nm: null      # null: the engine's motoring torque from engine.nc

@@ -1,0 +1,171 @@
+# Driveline and vehicle inputs (issue 5): transmission, torque converter,
+# line pressure, road load, shifts, accessories, fuel meter, rolling radius.
+# Methods: docs/driveline.md. Parameters: config["driveline"] (defaults below).
+
+def _dl(key, default):
+    """A driveline parameter from config["driveline"], with its documented default."""
+    return lambda w: config.get("driveline", {}).get(key, default)
+
+
+rule driveline_fuel_meter:
+    input:
+        kit_check=KIT_CHECK,
+        data=kit_file("fuel_meter"),
+        vehicle=kit_file("vehicle"),
+        code=code("pipeline/fuel_meter.py", "workflow/scripts/driveline_fuel_meter.py"),
+    output:
+        part="derived/{vehicle}/parts/fuel_meter.json",
+        prov="derived/{vehicle}/parts/fuel_meter.json.prov.json",
+    log:
+        "logs/{vehicle}/driveline_fuel_meter.log",
+    script:
+        "../scripts/driveline_fuel_meter.py"
+
+
+rule driveline_rolling_radius:
+    input:
+        kit_check=KIT_CHECK,
+        vehicle=kit_file("vehicle"),
+        code=code("pipeline/tire.py", "workflow/scripts/driveline_rolling_radius.py"),
+    output:
+        part="derived/{vehicle}/parts/rolling_radius.json",
+        prov="derived/{vehicle}/parts/rolling_radius.json.prov.json",
+    params:
+        factor=_dl("rolling_radius_factor", 0.98),
+    log:
+        "logs/{vehicle}/driveline_rolling_radius.log",
+    script:
+        "../scripts/driveline_rolling_radius.py"
+
+
+rule driveline_accessories:
+    input:
+        kit_check=KIT_CHECK,
+        data=kit_file("accessory_load"),
+        vehicle=kit_file("vehicle"),
+        code=code("pipeline/accessories.py", "workflow/scripts/driveline_accessories.py"),
+    output:
+        part="derived/{vehicle}/parts/accessories.json",
+        prov="derived/{vehicle}/parts/accessories.json.prov.json",
+    log:
+        "logs/{vehicle}/driveline_accessories.log",
+    script:
+        "../scripts/driveline_accessories.py"
+
+
+rule driveline_shift_table:
+    input:
+        kit_check=KIT_CHECK,
+        data=kit_file("shift_points"),
+        vehicle=kit_file("vehicle"),
+        code=code("pipeline/shifts.py", "workflow/scripts/driveline_shift_table.py"),
+    output:
+        part="derived/{vehicle}/parts/shift_table.json",
+        prov="derived/{vehicle}/parts/shift_table.json.prov.json",
+        figure="derived/{vehicle}/figures/shift_table.png",
+        figure_prov="derived/{vehicle}/figures/shift_table.png.prov.json",
+    log:
+        "logs/{vehicle}/driveline_shift_table.log",
+    script:
+        "../scripts/driveline_shift_table.py"
+
+
+rule driveline_line_pressure:
+    input:
+        kit_check=KIT_CHECK,
+        data=kit_file("line_pressure"),
+        vehicle=kit_file("vehicle"),
+        code=code("pipeline/line_pressure.py", "workflow/scripts/driveline_line_pressure.py"),
+    output:
+        part="derived/{vehicle}/parts/line_pressure.json",
+        prov="derived/{vehicle}/parts/line_pressure.json.prov.json",
+        figure="derived/{vehicle}/figures/line_pressure.png",
+        figure_prov="derived/{vehicle}/figures/line_pressure.png.prov.json",
+    params:
+        breakpoints=_dl("line_pressure_breakpoints", 10),
+    log:
+        "logs/{vehicle}/driveline_line_pressure.log",
+    script:
+        "../scripts/driveline_line_pressure.py"
+
+
+rule driveline_torque_converter:
+    input:
+        kit_check=KIT_CHECK,
+        data=kit_file("torque_converter"),
+        vehicle=kit_file("vehicle"),
+        code=code("pipeline/torque_converter.py", "workflow/scripts/driveline_torque_converter.py"),
+    output:
+        nc="derived/{vehicle}/torque_converter.nc",
+        prov="derived/{vehicle}/torque_converter.nc.prov.json",
+        figure="derived/{vehicle}/figures/tc_curves.png",
+        figure_prov="derived/{vehicle}/figures/tc_curves.png.prov.json",
+    params:
+        speed_ratio_step=_dl("tc_speed_ratio_step", 0.01),
+        fit_span=_dl("tc_extrapolation_span", 0.2),
+        capacity_degree=_dl("tc_capacity_degree", 1),
+        torque_ratio_degree=_dl("tc_torque_ratio_degree", 1),
+        min_torque_fraction=_dl("tc_min_torque_fraction", 0.02),
+        backdrive_torque_ratio=_dl("tc_backdrive_torque_ratio", 0.98),
+        backdrive_k_gain=_dl("tc_backdrive_k_gain", 1.7),
+        coupling_k_multiple=_dl("tc_coupling_k_multiple", 7.5),
+    log:
+        "logs/{vehicle}/driveline_torque_converter.log",
+    script:
+        "../scripts/driveline_torque_converter.py"
+
+
+rule driveline_transmission:
+    input:
+        kit_check=KIT_CHECK,
+        efficiency=kit_file("trans_efficiency"),
+        spin=kit_file("trans_spin_loss"),
+        line_pressure=kit_file("line_pressure"),
+        vehicle=kit_file("vehicle"),
+        code=code("pipeline/transmission.py", "workflow/scripts/driveline_transmission.py"),
+    output:
+        nc="derived/{vehicle}/transmission.nc",
+        prov="derived/{vehicle}/transmission.nc.prov.json",
+        fig_eff="derived/{vehicle}/figures/trans_gear_efficiency.png",
+        fig_eff_prov="derived/{vehicle}/figures/trans_gear_efficiency.png.prov.json",
+        fig_spin="derived/{vehicle}/figures/trans_spin_loss.png",
+        fig_spin_prov="derived/{vehicle}/figures/trans_spin_loss.png.prov.json",
+    params:
+        speed_max_rpm=_dl("trans_speed_max_rpm", 7000.0),
+        speed_step_rpm=_dl("trans_speed_step_rpm", 250.0),
+        torque_max_Nm=_dl("trans_torque_max_Nm", None),
+        torque_step_Nm=_dl("trans_torque_step_Nm", 10.0),
+        pressure_step_bar=_dl("trans_pressure_step_bar", 1.0),
+        efficiency_floor=_dl("trans_efficiency_floor", 0.5),
+        spin_speed_degree=_dl("trans_spin_speed_degree", 2),
+        figure_oil_temp_C=_dl("oil_temp_C", 93.0),
+    log:
+        "logs/{vehicle}/driveline_transmission.log",
+    script:
+        "../scripts/driveline_transmission.py"
+
+
+rule driveline_road_load:
+    input:
+        kit_check=KIT_CHECK,
+        coastdown=kit_file("coastdown_drive"),
+        vehicle=kit_file("vehicle"),
+        transmission="derived/{vehicle}/transmission.nc",
+        engine="derived/{vehicle}/engine.nc",
+        line_pressure="derived/{vehicle}/parts/line_pressure.json",
+        rolling_radius="derived/{vehicle}/parts/rolling_radius.json",
+        code=code("pipeline/road_load.py", "pipeline/transmission.py", "pipeline/line_pressure.py",
+                  "workflow/scripts/driveline_road_load.py"),
+    output:
+        part="derived/{vehicle}/parts/road_load.json",
+        prov="derived/{vehicle}/parts/road_load.json.prov.json",
+        figure="derived/{vehicle}/figures/coastdown.png",
+        figure_prov="derived/{vehicle}/figures/coastdown.png.prov.json",
+    params:
+        mass_factor=_dl("coast_mass_factor", 1.015),
+        oil_temp_C=_dl("oil_temp_C", 93.0),
+        coast_engine_torque_Nm=_dl("coast_engine_torque_Nm", None),
+    log:
+        "logs/{vehicle}/driveline_road_load.log",
+    script:
+        "../scripts/driveline_road_load.py"
