@@ -66,35 +66,47 @@ def error_chart(rows: pd.DataFrame, band_pct: float = BAND_PCT):
     return fig
 
 
-def _first(ds, names):
-    for n in names:
-        if n in ds:
-            return ds[n]
+MPS_TO_MPH = 3600.0 / 1609.344
+
+
+def _series(ds, name):
+    """A trace variable in report units (speeds in mph), or None if absent."""
+    if name == "target_speed_mph" and "target_speed_mps" in ds:
+        return ds["target_speed_mps"].values.astype(float) * MPS_TO_MPH
+    if name == "vehicle_speed_mph" and "speed_mps" in ds:
+        return ds["speed_mps"].values.astype(float) * MPS_TO_MPH
+    if name in ds:
+        return ds[name].values.astype(float)
     return None
 
 
 def trace_panel(ds, title: str, measured: pd.DataFrame | None = None):
-    """Speed, engine speed, gear, converter slip, torque, fuel rate and cumulative fuel over time."""
+    """Speed, engine speed, gear, converter slip, torque, fuel rate and cumulative fuel over time.
+
+    ``ds`` is a simulator trace (``simulate.results.trace_dataset``); ``measured``
+    an optional measured run of the kit (``traces/<test_id>.csv``), drawn in red.
+    """
     t = ds["time_s"].values
     panels = [
         ("vehicle speed [mph]", [("target_speed_mph", "target"), ("vehicle_speed_mph", "model")],
          [("vehicle_speed_mph", "test")]),
         ("engine speed [rpm]", [("engine_speed_rpm", "model")], [("engine_speed_rpm", "test")]),
         ("gear", [("gear", "model")], [("gear", "test")]),
-        ("converter slip [rpm]", [("tc_slip_rpm", "model")], [("tc_slip_rpm", "test")]),
-        ("torque [Nm]", [("engine_torque_Nm", "engine"), ("trans_output_torque_Nm", "trans. output / 10")], []),
-        ("fuel rate [g/s]", [("fuel_base_g_per_s", "map only"), ("fuel_g_per_s", "with transient terms")],
+        ("converter slip [rpm]", [("converter_slip_rpm", "model")], [("tc_slip_rpm", "test")]),
+        ("torque [Nm]", [("engine_torque_Nm", "engine"), ("trans_output_torque_Nm", "trans. output / 10")],
+         [("trans_output_torque_Nm", "test output / 10")]),
+        ("fuel rate [g/s]", [("fuel_map_g_per_s", "map only"), ("fuel_g_per_s", "with transient terms")],
          [("fuel_g_per_s", "test")]),
         ("cumulative fuel [g]", [("cumulative_fuel_g", "model")], []),
     ]
-    panels = [p for p in panels if any(v in ds for v, _ in p[1])]
+    panels = [p for p in panels if any(_series(ds, v) is not None for v, _ in p[1])]
     fig, axes = plt.subplots(len(panels), 1, figsize=(9.5, 1.45 * len(panels) + 0.6), sharex=True)
     axes = np.atleast_1d(axes)
     for ax, (label, series, tests) in zip(axes, panels):
         for var, name in series:
-            if var not in ds:
+            y = _series(ds, var)
+            if y is None:
                 continue
-            y = ds[var].values.astype(float)
             if var == "trans_output_torque_Nm":
                 y = y / 10.0
             style = dict(lw=0.8)
@@ -104,7 +116,10 @@ def trace_panel(ds, title: str, measured: pd.DataFrame | None = None):
         if measured is not None:
             for var, name in tests:
                 if var in measured:
-                    ax.plot(measured["time_s"], measured[var], lw=0.8, color="tab:red", alpha=0.8, label=name)
+                    y = measured[var].to_numpy(float)
+                    if var == "trans_output_torque_Nm":
+                        y = y / 10.0
+                    ax.plot(measured["time_s"], y, lw=0.8, color="tab:red", alpha=0.8, label=name)
         ax.set_ylabel(label, fontsize=8)
         if len(ax.get_lines()) > 1:
             ax.legend(loc="upper right", fontsize=7, ncol=3)
@@ -115,11 +130,11 @@ def trace_panel(ds, title: str, measured: pd.DataFrame | None = None):
 
 
 def fuel_histograms(ds, title: str):
-    """Where the fuel goes: by vehicle speed bin and by cycle-time bin."""
+    """Where the fuel goes: by vehicle speed bin and by cycle-time bin [g]."""
     t = ds["time_s"].values
     dt = np.gradient(t)
-    fuel_g = ds["fuel_g_per_s"].values * dt
-    v = ds["vehicle_speed_mph"].values
+    fuel_g = _series(ds, "fuel_g_per_s") * dt
+    v = _series(ds, "vehicle_speed_mph")
     fig, (a, b) = plt.subplots(1, 2, figsize=(9.5, 2.6))
     vb = np.arange(0, max(10.0, np.nanmax(v)) + 5, 5)
     a.hist(v, bins=vb, weights=fuel_g, color="tab:blue")

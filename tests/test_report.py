@@ -39,9 +39,9 @@ def stage_outputs(tmp: Path) -> dict:
     pd.DataFrame({"test_weight": ["heavy"], "zero_to_sixty_s": [9.1]}).to_csv(tmp / "performance.csv", index=False)
     t = np.arange(0, 100, 0.1)
     v = 20 * np.sin(t / 30) ** 2
-    ds = xr.Dataset({"target_speed_mph": ("time_s", v), "vehicle_speed_mph": ("time_s", v * 0.99),
+    ds = xr.Dataset({"target_speed_mps": ("time_s", v * 0.447), "speed_mps": ("time_s", v * 0.99 * 0.447),
                      "engine_speed_rpm": ("time_s", 800 + 50 * v), "gear": ("time_s", 1 + (v > 10).astype(int)),
-                     "fuel_g_per_s": ("time_s", 0.2 + 0.05 * v), "fuel_base_g_per_s": ("time_s", 0.2 + 0.045 * v),
+                     "fuel_g_per_s": ("time_s", 0.2 + 0.05 * v), "fuel_map_g_per_s": ("time_s", 0.2 + 0.045 * v),
                      "cumulative_fuel_g": ("time_s", np.cumsum(0.2 + 0.05 * v) * 0.1)},
                     coords={"time_s": t}, attrs={"title": "heavy · udds"})
     (tmp / "traces").mkdir()
