@@ -234,7 +234,8 @@ def build_report(
         bar = F.png_data_uri(F.energy_bar(audit.assign(label=label), sink_cols))
 
     kp = kit_provenance(kit_provenance_yaml)
-    reconstructed = {f: v for f, v in kp["files"].items() if (v or {}).get("status") != "measured"}
+    reconstructed = {f: {"status": (v or {}).get("status", "not stated"), **(v or {})}
+                     for f, v in kp["files"].items() if (v or {}).get("status") != "measured"}
     figs = []
     for name, path in figures.items():
         prov_path = Path(str(path) + ".prov.json")

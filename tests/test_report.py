@@ -86,7 +86,8 @@ def test_report_has_every_section_and_row(report_html):
     assert "1 of 2" in html  # 0.39 % is within ±3 %, 5.58 % is not
     assert "not measured (prediction)" in html
     assert "derated: throttle 91 %" in html  # the dropped point reaches the audit trail
-    assert "Reconstructed data" in html and "modelled, not measured" in html
+    assert "Reconstructed data" in html and "engine_map.csv: reconstructed" in html
+    assert "modelled, not measured" in html
 
 
 def test_report_is_self_contained(report_html):

@@ -1,0 +1,279 @@
+"""End to end on the synthetic kit synth8: the real workflow recovers the known truth.
+
+The kit (``raw/*/synth8``, written by ``kitgen/synthetic.py``) was generated
+from known models; ``kitgen/truth.py`` writes those models in the derived
+files' format. One module-scoped fixture copies the project into a temporary
+folder and runs the real Snakemake workflow for synth8 there (derived inputs,
+``reports/synth8/results.csv`` and the report); the tests compare the derived
+inputs with the truth and the simulated fuel economy on each (the simulator's
+Python API, run in the copy on both input folders with identical settings).
+
+Expected values and tolerances come from the synthetic truth the kit was
+built from (``kitgen.synthetic.PARAMETERS``) and from issue 8: inertia within
+3 %, fuel map within 1.5 % RMS at held-out interior points, gear efficiency
+within 1.5 points, converter K within 2 % where tested, road-load offsets
+within 0.3 N and 0.05 N/(m/s), accessory mean within 1 %, and simulated mpg
+per cycle with the derived inputs within 0.5 % of the mpg with the truth.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+from scipy.interpolate import RegularGridInterpolator
+
+from conftest import ROOT
+
+pytestmark = pytest.mark.slow
+
+VEHICLE = "synth8"
+COPY = ["Snakefile", "workflow", "config", "profiles", "pipeline", "simulate", "reporting", "kitgen"]
+DERIVED = ["engine.nc", "transmission.nc", "torque_converter.nc", "vehicle.json", "parts/inertia.json",
+           "parts/road_load.json", "parts/accessories.json", "parts/fuel_meter.json"]
+
+
+def _copy_project(dest: Path) -> None:
+    for name in COPY:
+        src = ROOT / name
+        if src.is_dir():
+            # copy2 keeps mtimes, so numba's on-disk cache of the simulator stays valid in the copy
+            shutil.copytree(src, dest / name, copy_function=shutil.copy2,
+                            ignore=shutil.ignore_patterns(".snakemake", "*.pyc"))
+        else:
+            shutil.copy2(src, dest / name)
+    for lab in ("fev", "epa"):
+        shutil.copytree(ROOT / "raw" / lab / VEHICLE, dest / "raw" / lab / VEHICLE)
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory, cycles_mirror):
+    """A temporary copy of the project with synth8 built by the real workflow, plus its truth."""
+    root = tmp_path_factory.mktemp("synth8_project")
+    _copy_project(root)
+    snakemake = Path(sys.executable).with_name("snakemake")
+    targets = [f"derived/{VEHICLE}/{d}" for d in DERIVED]
+    targets += [f"reports/{VEHICLE}/results.csv", f"reports/{VEHICLE}.html"]
+    # targets first: --config takes every value after it
+    proc = subprocess.run([str(snakemake), *targets, "--cores", "2", "--config", f"cycles_mirror={cycles_mirror}"],
+                          cwd=root, capture_output=True, text=True, timeout=600)
+    if proc.returncode != 0:
+        pytest.fail(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-6000:]}")
+    # the truth, written by the copy's own kitgen (python -m kitgen.truth)
+    proc = subprocess.run([sys.executable, "-m", "kitgen.truth", "truth"], cwd=root, capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    return root
+
+
+def _json(path: Path) -> dict:
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def test_workflow_wrote_every_input(project):
+    """The real workflow built every derived input, the results table and the report for synth8."""
+    for d in DERIVED:
+        assert (project / "derived" / VEHICLE / d).is_file(), d
+        assert (project / "derived" / VEHICLE / (d + ".prov.json")).is_file(), d
+    res = pd.read_csv(project / "reports" / VEHICLE / "results.csv")
+    assert sorted(res["cycle"].unique()) == ["hwfet", "la92", "udds", "us06"]
+    # no measured results in the kit: the measured columns are empty, the simulated ones are not
+    assert res["mpg_avg"].isna().all()
+    assert res["mpg"].gt(0).all()
+    # ... and the report copes with a kit that has no measurements
+    page = (project / "reports" / f"{VEHICLE}.html").read_text(encoding="utf-8")
+    assert "Synthetic compact sedan synth8" in page
+
+
+def test_inertia_recovered(project):
+    """Spin-down fit: total (engine + impeller) and engine-alone inertia within 3 % of the truth.
+
+    Truth: ``total_inertia_kgm2`` 0.165 kg·m²; engine alone 0.165 − 0.62 · 0.25 · 10.2 · 0.1225²
+    = 0.14128 kg·m² (kitgen.synthetic).
+    """
+    from kitgen import synthetic as syn
+
+    got = _json(project / "derived" / VEHICLE / "parts" / "inertia.json")["inertia"]
+    truth = _json(project / "truth" / "vehicle.json")["inertia"]
+    assert got["total_kgm2"] == pytest.approx(syn.P["total_inertia_kgm2"], rel=0.03)
+    assert got["engine_kgm2"] == pytest.approx(truth["engine_kgm2"], rel=0.03)
+
+
+def _held_out_points(p):
+    """Engine points the stand never ran: midway between mapped speeds and between load set points."""
+    from kitgen import synthetic as syn
+
+    speeds = np.asarray(p["map_speeds_rpm"], dtype=float)
+    pts = []
+    for lo, hi in zip(speeds[:-1], speeds[1:]):
+        n = 0.5 * (lo + hi)
+        step = p["map_torque_step_low_Nm"] if hi <= p["map_dense_until_rpm"] else p["map_torque_step_high_Nm"]
+        # inside the measured hull: below the lower of the two neighbouring speeds' top part-load points
+        top = min(float(syn.max_torque_Nm(lo, p)), float(syn.max_torque_Nm(hi, p))) - p["map_full_load_gap_Nm"]
+        t = p["map_min_torque_Nm"] + 0.5 * step
+        while t <= top - 0.5 * step:
+            pts.append((n, t))
+            t += step
+    return np.array(pts)
+
+
+def test_fuel_map_recovered(project):
+    """Gridded fuel map within 1.5 % RMS of the true engine at held-out interior points.
+
+    Truth: the engine model of kitgen.synthetic, converted to the vehicle-test
+    fuel by energy (× 43.20 / 41.90).
+    """
+    from kitgen import engine_model as em
+    from kitgen import synthetic as syn
+
+    p = syn.P
+    pts = _held_out_points(p)
+    assert len(pts) > 80
+    with xr.open_dataset(project / "derived" / VEHICLE / "engine.nc", engine="netcdf4") as ds:
+        interp = RegularGridInterpolator((ds["speed_rpm"].values, ds["torque_Nm"].values),
+                                         ds["fuel_g_per_s"].values)
+        got = interp(pts)
+    truth = em.fuel_rate_g_per_s(syn.engine_parameters(), pts[:, 0], pts[:, 1]) \
+        * p["map_fuel"]["lhv_MJ_per_kg"] / p["vehicle_fuel"]["lhv_MJ_per_kg"]
+    rel = got / truth - 1.0
+    rms = float(np.sqrt(np.mean(rel**2)))
+    assert rms < 0.015, f"fuel map RMS error {100 * rms:.2f} % (worst {100 * np.abs(rel).max():.2f} %)"
+
+
+def test_gear_efficiency_recovered(project):
+    """Gear efficiency within 1.5 points of the truth wherever the stand tested (not extrapolated).
+
+    Truth: mesh efficiency per gear minus 0.0035 × (viscosity ratio − 1) (kitgen.synthetic).
+
+    The method reproduces each tested point (residuals are interpolated back),
+    so a point carries its own measurement noise: with the kit's flanges
+    (input ±0.15 Nm, output ±(0.5 Nm + 0.05 %), spin loss ±(0.04 Nm + 0.5 %))
+    1σ of η = T_out / ((T_in − T_spin) G) is
+    η·sqrt((σ_out/T_out)² + (σ_in/T_g)² + (σ_spin/T_g)²), about 1 point at
+    20 Nm input. Hence two checks: within 1.5 points where that 1σ is at most
+    a quarter of the tolerance (the data can resolve it), and within
+    1.5 points + 3σ at every tested cell.
+    """
+    from kitgen import synthetic as syn
+
+    p = syn.P
+    with xr.open_dataset(project / "derived" / VEHICLE / "transmission.nc", engine="netcdf4") as ds:
+        speeds = ds["input_speed_rpm"].values
+        torques = ds["input_torque_Nm"].values
+        for g in ds["gear"].values:
+            ratio = p["gear_ratios"][int(g) - 1] * p["final_drive_ratio"]
+            for th in ds["oil_temp_C"].values:
+                eff = ds["gear_efficiency"].sel(gear=g, oil_temp_C=th).values
+                tested = ds["gear_efficiency_extrapolated"].sel(gear=g, oil_temp_C=th).values == 0
+                tested &= torques[None, :] > 0
+                assert tested.sum() > 10, (g, th)
+                truth = float(syn.gear_efficiency_truth(int(g), float(th)))
+                # the larger spin loss of the two tested pressures: the conservative T_g
+                spin = syn.spin_loss_truth_Nm(int(g), float(th), max(p["line_pressures_bar"]), speeds)
+                t_g = np.maximum(torques[None, :] - spin[:, None], 1e-9)
+                t_out = t_g * truth * ratio
+                sigma = truth * np.sqrt(
+                    (np.hypot(p["noise_trans_output_Nm"], p["noise_trans_output_rel"] * t_out) / t_out) ** 2
+                    + (p["noise_trans_torque_Nm"] / t_g) ** 2
+                    + ((p["noise_spin_loss_Nm"] + p["noise_spin_loss_rel"] * spin[:, None]) / t_g) ** 2)
+                err = np.abs(eff - truth)
+                resolved = tested & (sigma <= 0.015 / 4)
+                assert resolved.sum() > 10, (g, th)
+                worst = float(err[resolved].max())
+                assert worst <= 0.015, f"gear {g} at {th} degC: off by {100 * worst:.2f} points"
+                assert np.all(err[tested] <= 0.015 + 3 * sigma[tested]), (g, th, float(err[tested].max()))
+
+
+def test_converter_k_recovered(project):
+    """Converter K within 2 % of the truth at every tested speed ratio.
+
+    Truth: K = 168 / sqrt(1 − SR³) rpm/√Nm (kitgen.synthetic). The method
+    interpolates the tested points exactly, so each carries its noise:
+    σ_K / K = σ_T / (2 T) with σ_T = 0.1 Nm + 0.2 % (the stand's flanges) —
+    1.6 % at SR 0.99 where the impeller takes 3.3 Nm. Within 2 % where
+    4σ_K ≤ 2 %, and within 2 % + 3σ_K at every tested speed ratio.
+    """
+    from kitgen import synthetic as syn
+
+    p = syn.P
+    with xr.open_dataset(project / "derived" / VEHICLE / "torque_converter.nc", engine="netcdf4") as ds:
+        tested = ds["tested"].values == 1
+        sr = ds["speed_ratio"].values[tested]
+        k = ds["k_factor"].values[tested]
+    assert sr.size > 20
+    k_true = syn.k_factor_truth(sr)
+    t_in = (p["tc_input_speed_rpm"] / k_true) ** 2
+    sigma = 0.5 * (p["noise_tc_torque_Nm"] + p["noise_tc_torque_rel"] * t_in) / t_in
+    rel = np.abs(k / k_true - 1.0)
+    resolved = sigma <= 0.02 / 4
+    assert resolved.sum() > 20
+    assert rel[resolved].max() <= 0.02, f"K off by up to {100 * rel[resolved].max():.2f} %"
+    assert np.all(rel <= 0.02 + 3 * sigma), f"K off by up to {100 * rel.max():.2f} % (noise-limited near coupling)"
+
+
+def test_road_load_offsets_recovered(project):
+    """Coastdown offsets within 0.3 N on A and 0.05 N/(m/s) on B of the truth (3.40 N, 0.550 N/(m/s))."""
+    from kitgen import synthetic as syn
+
+    rl = _json(project / "derived" / VEHICLE / "parts" / "road_load.json")["road_load"]["etw"]
+    assert rl["offset_N"][0] == pytest.approx(syn.P["road_load_offset_A_N"], abs=0.3)
+    assert rl["offset_N"][1] == pytest.approx(syn.P["road_load_offset_B_N_per_mps"], abs=0.05)
+    # the SI targets went through unchanged
+    assert rl["target_N"] == pytest.approx([118.6, 1.42, 0.392], rel=1e-12)
+
+
+def test_accessory_and_meter_recovered(project):
+    """Electrical load within 1 % of the true 420 W; fuel-meter ratio within 0.1 % of 0.978."""
+    acc = _json(project / "derived" / VEHICLE / "parts" / "accessories.json")["accessories"]
+    assert acc["electrical_W"] == pytest.approx(420.0, rel=0.01)
+    meter = _json(project / "derived" / VEHICLE / "parts" / "fuel_meter.json")
+    assert meter["fuel_meter_ratio"] == pytest.approx(0.978, rel=0.001)
+
+
+#: runs in the project copy (cwd on sys.path), so the simulator code is the one the workflow ran
+SIMULATE = """
+import json, sys
+from pathlib import Path
+from pipeline.kit import load_kit
+from simulate import inputs, results
+kit = load_kit(sys.argv[1], ".")
+setup = inputs.setup_from_kit(kit)
+params = kit.config.simulation
+derived = inputs.load_derived(sys.argv[2], setup, params)
+vr = results.simulate_vehicle(derived, setup, params, Path("derived") / "cycles")
+g = vr.results.groupby("cycle")[["distance_mi", "fuel_gal"]].sum()
+print(json.dumps({"mpg": (g["distance_mi"] / g["fuel_gal"]).to_dict(), "closes": results.closure_ok(vr.audit)}))
+"""
+
+
+def _simulate(folder: Path, root: Path) -> pd.Series:
+    """Whole-cycle mpg of every run, the simulator's Python API on one input folder, default settings."""
+    proc = subprocess.run([sys.executable, "-c", SIMULATE, VEHICLE, str(folder)], cwd=root, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["closes"], f"energy audit does not close on {folder}"
+    return pd.Series(out["mpg"]).sort_index()
+
+
+def test_mpg_with_derived_inputs_matches_truth(project):
+    """Simulated mpg per cycle, derived inputs against true inputs, identical settings: within 0.5 %.
+
+    Also checks the workflow's own results.csv is the derived-input run (same code, same inputs).
+    """
+    derived = _simulate(project / "derived" / VEHICLE, project)
+    truth = _simulate(project / "truth", project)
+    err = 100.0 * (derived / truth - 1.0)
+    table = pd.DataFrame({"mpg_derived": derived, "mpg_truth": truth, "error_pct": err})
+    print("\n" + table.to_string(float_format=lambda x: f"{x:.3f}"))
+    res = pd.read_csv(project / "reports" / VEHICLE / "results.csv")
+    wf = res.groupby("cycle")[["distance_mi", "fuel_gal"]].sum().sort_index()
+    assert (wf["distance_mi"] / wf["fuel_gal"]).to_numpy() == pytest.approx(derived.to_numpy(), rel=1e-9)
+    assert np.abs(err).max() <= 0.5, f"mpg with derived inputs off the truth:\n{table}"

@@ -1,0 +1,204 @@
+"""The synthetic kit synth8 and its truth writer: valid, reproducible, self-consistent (fast).
+
+Expected values come from the synthetic truth itself (``kitgen.synthetic.PARAMETERS``)
+or from the kit contract (``docs/kit.md``); the slow end-to-end comparison with the
+pipeline's derived inputs is ``tests/test_synthetic_e2e.py``.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+from pydantic import BaseModel
+
+from conftest import ROOT
+
+VEHICLE = "synth8"
+
+
+def _kit_files(root: Path) -> dict[str, bytes]:
+    out = {}
+    for lab in ("fev", "epa"):
+        for p in sorted((root / "raw" / lab / VEHICLE).glob("*")):
+            out[f"{lab}/{p.name}"] = p.read_bytes()
+    return out
+
+
+def test_kit_validates_with_pipeline_check():
+    """``python -m pipeline check synth8`` accepts the committed kit; test_results.csv is absent on purpose."""
+    proc = subprocess.run([sys.executable, "-m", "pipeline", "check", VEHICLE], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert f"{VEHICLE}: kit is valid" in proc.stdout
+    assert "FAIL" not in proc.stdout and "MISS" not in proc.stdout
+    assert not (ROOT / "raw" / "epa" / VEHICLE / "test_results.csv").exists()
+
+
+def test_regeneration_is_byte_identical(tmp_path):
+    """``python -m kitgen.synthetic --out TMP`` writes exactly the committed bytes, file for file."""
+    proc = subprocess.run([sys.executable, "-m", "kitgen.synthetic", "--out", str(tmp_path)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    fresh, committed = _kit_files(tmp_path), _kit_files(ROOT)
+    assert sorted(fresh) == sorted(committed)
+    changed = [name for name in fresh if fresh[name] != committed[name]]
+    assert not changed, f"regenerated files differ from the committed kit: {changed}"
+
+
+def test_kit_is_small():
+    """The committed kit stays a few hundred kB (issue 8)."""
+    assert sum(len(b) for b in _kit_files(ROOT).values()) < 400_000
+
+
+def test_every_value_and_file_is_labelled_synthetic():
+    """Every vehicle.yaml value names a ``synthetic:`` source; provenance.yaml marks every file synthetic."""
+    from pipeline.kit import KIT_FILES, Quantity, load_kit
+
+    kit = load_kit(VEHICLE, ROOT)
+    sources = []
+
+    def walk(obj):
+        if isinstance(obj, Quantity):
+            sources.append(obj.source)
+        elif isinstance(obj, BaseModel):
+            for name in type(obj).model_fields:
+                walk(getattr(obj, name))
+        elif isinstance(obj, dict):
+            for v in obj.values():
+                walk(v)
+
+    cfg = kit.config
+    for block in (cfg.engine, cfg.torque_converter, cfg.transmission, cfg.tire, cfg.fuels, cfg.test_weights,
+                  cfg.accessories, cfg.cycles):
+        walk(block)
+    assert len(sources) > 25
+    assert all(s is not None and s.startswith("synthetic:") for s in sources), sources
+    prov = yaml.safe_load((ROOT / "raw" / "epa" / VEHICLE / "provenance.yaml").read_text(encoding="utf-8"))
+    present = {kit.path(k).name for k in KIT_FILES if kit.has(k)}
+    assert set(prov["files"]) == present
+    assert {v["status"] for v in prov["files"].values()} == {"synthetic"}
+
+
+def test_kit_differs_from_the_malibu_where_issue_8_asks():
+    """Another engine, converter, gearbox and tire, SI road-load keys (the Malibu: 6 speeds, 2.89, 215/60R16)."""
+    from kitgen import synthetic as syn
+    from pipeline.kit import load_kit
+
+    cfg = load_kit(VEHICLE, ROOT).config
+    assert cfg.transmission.n_gears == 8
+    assert cfg.transmission.final_drive_ratio.value != 2.89
+    assert cfg.tire.size.value != "215/60R16"
+    assert cfg.engine.displacement_L.value != 2.5
+    assert syn.P["tc_stall_k"] != 145.0
+    (tw,) = cfg.test_weights.values()
+    assert tw.target_A_N is not None and tw.target_A_lbf is None
+    assert tw.road_load_SI() == (118.6, 1.42, 0.392)
+
+
+def test_accessory_log_mean_is_the_truth():
+    """Time-weighted (trapezoidal) mean of the logs equals the true 420 W up to the files' rounding.
+
+    Rounding: current to 0.01 A at 14.2 V is ±0.07 W per sample, far below 0.05 %.
+    """
+    from pipeline.accessories import mean_electrical_power_W
+    from pipeline.kit import load_kit
+    from pipeline.readers import read
+
+    df, _ = read(load_kit(VEHICLE, ROOT), "accessory_load")
+    mean_W, per_test = mean_electrical_power_W(df)
+    assert mean_W == pytest.approx(420.0, rel=5e-4)
+    assert len(per_test) == 4
+
+
+@pytest.fixture(scope="module")
+def truth_dir(tmp_path_factory):
+    from kitgen.truth import write_truth
+
+    d = tmp_path_factory.mktemp("synth8_truth")
+    write_truth(d)
+    return d
+
+
+def test_truth_files_load_in_the_simulator(truth_dir):
+    """The truth is in the derived files' format: the simulator's reader accepts it and builds a model."""
+    from pipeline.kit import load_kit
+    from simulate import inputs
+
+    kit = load_kit(VEHICLE, ROOT)
+    setup = inputs.setup_from_kit(kit)
+    derived = inputs.load_derived(truth_dir, setup, kit.config.simulation)
+    model = derived.model(setup, "etw", kit.config.simulation)
+    assert model.ratio.size == 8
+    for name in ("engine.nc", "transmission.nc", "torque_converter.nc", "vehicle.json"):
+        assert (truth_dir / (name + ".prov.json")).is_file()
+
+
+def test_truth_is_deterministic(truth_dir, tmp_path):
+    """Writing the truth twice gives the same bytes."""
+    from kitgen.truth import write_truth
+
+    write_truth(tmp_path)
+    for name in ("engine.nc", "transmission.nc", "torque_converter.nc", "vehicle.json"):
+        assert (tmp_path / name).read_bytes() == (truth_dir / name).read_bytes(), name
+
+
+def test_truth_engine_invariants(truth_dir):
+    """Fuel zero at or below motoring, positive above it; exact model values at the nodes; idle as stated.
+
+    Truth at a node: the engine model's fuel x LHV_map / LHV_vehicle = 43.20 / 41.90.
+    """
+    from kitgen import engine_model as em
+    from kitgen import synthetic as syn
+    from pipeline.kit import load_kit
+
+    with xr.open_dataset(truth_dir / "engine.nc", engine="netcdf4") as ds:
+        fuel = ds["fuel_g_per_s"].values
+        n = ds["speed_rpm"].values
+        t = ds["torque_Nm"].values
+        mot = ds["motoring_torque_Nm"].values
+        idle = ds.attrs["idle_speed_rpm"]
+    below = t[None, :] <= mot[:, None]
+    assert np.all(fuel[below] == 0.0)
+    assert np.all(fuel[~below] > 0.0)
+    i, j = int(np.searchsorted(n, 2000.0)), int(np.searchsorted(t, 80.0))
+    expect = float(em.fuel_rate_g_per_s(syn.engine_parameters(), n[i], t[j])) * 43.20 / 41.90
+    assert fuel[i, j] == pytest.approx(expect, rel=1e-12)
+    assert idle in n and 0.0 in t  # a bilinear lookup at idle returns the idle point itself
+    stated = load_kit(VEHICLE, ROOT).config.engine.idle_fuel_g_per_s.value  # map fuel, rounded to 1e-4 g/s
+    assert fuel[np.searchsorted(n, idle), np.searchsorted(t, 0.0)] == pytest.approx(stated * 43.20 / 41.90,
+                                                                                    abs=1e-4)
+
+
+def test_truth_driveline_invariants(truth_dir):
+    """Efficiency in (0, 1]; spin loss above pump loss; K positive with a large finite coupling value."""
+    with xr.open_dataset(truth_dir / "transmission.nc", engine="netcdf4") as ds:
+        eff = ds["gear_efficiency"].values
+        assert np.all((eff > 0) & (eff <= 1))
+        spin = ds["spin_loss_Nm"].values
+        pump = ds["pump_loss_Nm"].values
+        assert np.all(spin >= pump[None, ...] - 1e-12)
+    with xr.open_dataset(truth_dir / "torque_converter.nc", engine="netcdf4") as ds:
+        sr = ds["speed_ratio"].values
+        k = ds["k_factor"].values
+        assert np.all(np.isfinite(k) & (k > 0))
+        assert ds.attrs["stall_k_factor"] == pytest.approx(168.0, rel=1e-12)
+        i1 = int(np.flatnonzero(np.isclose(sr, 1.0))[0])
+        assert k[i1] == pytest.approx(7.5 * k[i1 - 1], rel=1e-12)  # SR 0.99 is the highest tested
+        assert k[i1 + 10] == pytest.approx(1.7 * k[i1 - 10], rel=1e-12)  # mirrored and raised 70 %
+
+
+def test_line_pressure_knots_reproduce_the_law():
+    """The stored truth curve (np.interp on its knots) equals clip(p0 + k T, 3, 17) bar at any torque in range."""
+    from kitgen import synthetic as syn
+    from kitgen.truth import line_pressure_knots
+
+    torque = np.linspace(-150.0, 400.0, 1101)
+    for g in range(1, 9):
+        x, y = line_pressure_knots(g)
+        np.testing.assert_allclose(np.interp(torque, x, y), syn.line_pressure_truth_bar(g, torque), atol=1e-12)
