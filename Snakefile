@@ -13,7 +13,7 @@ include: "workflow/rules/kit.smk"
 include: "workflow/rules/cycles.smk"
 
 
-for _area in ("engine", "driveline", "simulate", "report"):
+for _area in ("engine", "driveline", "simulate", "report", "study"):
     if Path(f"workflow/rules/{_area}.smk").is_file():
 
         include: f"workflow/rules/{_area}.smk"

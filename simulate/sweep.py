@@ -1,0 +1,223 @@
+"""Sweeps: a declared study of vehicle variants, simulated in batches.
+
+A study (``studies/<name>.yaml``) names a vehicle, its cycles and either a
+full-factorial set of ``factors`` or an explicit list of ``variants``. Each
+variant changes the base vehicle (its derived inputs) along these factors:
+
+``test_weight``
+    Which of the kit's test weights (mass and adjusted road load).
+``road_load_scale``
+    Factor on the adjusted road-load coefficients A, B and C [-].
+``displacement_scale``
+    Engine displacement over the kit's [-]: torque, fuel, max and motoring
+    torque and engine inertia scale with it, speeds do not (constant BMEP and
+    BSFC, as ALPHA scales an engine map across sizes; no friction or heat-loss
+    size effect), and the converter's K scales by :math:`1/\\sqrt{s}` so its
+    stall speed at the scaled engine's torque stays the same.
+``final_drive_ratio``
+    Replaces the kit's final drive ratio [-].
+``shift_strategy``
+    ``alphashift`` or ``table``.
+
+:func:`run_batch` simulates a batch of variants in one process (numba's
+compiled loop is reused), keeping only the per-cycle sums, so thousands of
+runs cost little more than their loops.
+
+References
+----------
+US EPA, ALPHA engine resizing (torque and fuel scaled with displacement at
+constant BMEP); SAE 2015-01-1140 for the base model.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from pipeline.errors import KitError
+from simulate import core
+from simulate.inputs import (
+    S_CLUTCH_CAP,
+    S_J_ENGINE,
+    S_PMAX_W,
+    S_RL_A,
+    S_RL_B,
+    S_RL_C,
+    S_STRATEGY,
+    Model,
+    read_cycle,
+)
+from simulate.results import SINK_TERMS
+
+FACTORS = ("test_weight", "road_load_scale", "displacement_scale", "final_drive_ratio", "shift_strategy")
+STRATEGIES = {"alphashift": 0.0, "table": 1.0}
+LITRES_PER_GALLON = 3.785411784
+METRES_PER_MILE = 1609.344
+
+
+def read_study(path: str | Path) -> tuple[dict, pd.DataFrame]:
+    """Read a study file; return its settings and one row per variant.
+
+    The file holds ``vehicle``, optional ``cycles`` (default: the cycles of
+    each variant's test weight), optional ``batch_size`` (default 100) and
+    either ``factors`` (factor -> list of levels; the full factorial is run)
+    or ``variants`` (a list of mappings). A factor left out keeps the kit's
+    value (``null`` in the table).
+
+    Raises
+    ------
+    KitError
+        Naming the study file and the offending key.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise KitError(path, "a study file (vehicle, factors or variants)", found="no such file")
+    spec = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    allowed = {"vehicle", "description", "cycles", "batch_size", "factors", "variants"}
+    unknown = sorted(set(spec) - allowed)
+    if unknown:
+        raise KitError(path, f"a known key ({', '.join(sorted(allowed))})", column=unknown[0], found=unknown[0])
+    if "vehicle" not in spec:
+        raise KitError(path, "the vehicle the study varies", column="vehicle", found="missing")
+    if ("factors" in spec) == ("variants" in spec):
+        raise KitError(path, "exactly one of factors (a full factorial) or variants (a list)", column="factors")
+    if "factors" in spec:
+        factors = spec["factors"] or {}
+        bad = sorted(set(factors) - set(FACTORS))
+        if bad:
+            raise KitError(path, f"a factor of {', '.join(FACTORS)}", column=f"factors.{bad[0]}", found=bad[0])
+        names = [f for f in FACTORS if f in factors]
+        levels = [list(factors[f]) if isinstance(factors[f], list) else [factors[f]] for f in names]
+        rows = [dict(zip(names, combo)) for combo in itertools.product(*levels)]
+    else:
+        rows = list(spec["variants"])
+        for i, row in enumerate(rows):
+            bad = sorted(set(row) - set(FACTORS))
+            if bad:
+                raise KitError(path, f"a factor of {', '.join(FACTORS)}", column=f"variants[{i}].{bad[0]}",
+                               found=bad[0])
+    table = pd.DataFrame(rows, columns=list(FACTORS))
+    for col in ("road_load_scale", "displacement_scale", "final_drive_ratio"):
+        vals = pd.to_numeric(table[col], errors="coerce")
+        bad = table[col].notna() & ~(vals > 0)
+        if bad.any():
+            raise KitError(path, f"{col} > 0", column=col, found=table.loc[bad.idxmax(), col])
+        table[col] = vals
+    bad = table["shift_strategy"].notna() & ~table["shift_strategy"].isin(list(STRATEGIES))
+    if bad.any():
+        raise KitError(path, f"shift_strategy one of {', '.join(STRATEGIES)}", column="shift_strategy",
+                       found=table.loc[bad.idxmax(), "shift_strategy"])
+    table.insert(0, "variant", np.arange(len(table)))
+    settings = {"vehicle": spec["vehicle"], "description": spec.get("description", ""),
+                "cycles": list(spec["cycles"]) if spec.get("cycles") else None,
+                "batch_size": int(spec.get("batch_size", 100))}
+    if settings["batch_size"] < 1:
+        raise KitError(path, "batch_size >= 1", column="batch_size", found=settings["batch_size"])
+    return settings, table
+
+
+def n_batches(n_variants: int, batch_size: int) -> int:
+    return max(1, math.ceil(n_variants / batch_size))
+
+
+def vary_model(base: Model, gear_ratios: Sequence[float], *, road_load_scale: float = 1.0,
+               displacement_scale: float = 1.0, final_drive_ratio: float | None = None,
+               shift_strategy: str | None = None) -> Model:
+    """A variant of a base model (see the module docstring for each factor's physics).
+
+    Notes
+    -----
+    Displacement scaling at constant BMEP and BSFC: with :math:`s = V_d'/V_d`,
+    :math:`T' = sT`, :math:`\\dot m_f'(n, sT) = s\\,\\dot m_f(n, T)`,
+    :math:`J_e' = sJ_e` and :math:`K' = K/\\sqrt{s}`.
+    """
+    s = float(displacement_scale)
+    sc = base.sc.copy()
+    sc[S_RL_A] *= road_load_scale
+    sc[S_RL_B] *= road_load_scale
+    sc[S_RL_C] *= road_load_scale
+    changes: dict = {"sc": sc}
+    if s != 1.0:
+        changes.update(e_t=base.e_t * s, e_fuel=base.e_fuel * s, e_tmax=base.e_tmax * s, e_tmot=base.e_tmot * s,
+                       c_k=base.c_k / math.sqrt(s))
+        sc[S_J_ENGINE] *= s
+        sc[S_PMAX_W] *= s
+        sc[S_CLUTCH_CAP] *= s
+    if final_drive_ratio is not None:
+        changes["ratio"] = np.ascontiguousarray(np.asarray(gear_ratios, dtype=float) * float(final_drive_ratio))
+    if shift_strategy is not None:
+        sc[S_STRATEGY] = STRATEGIES[shift_strategy]
+    return base._replace(**changes)
+
+
+def run_batch(models: Mapping[str, Model], gear_ratios: Sequence[float], variants: pd.DataFrame,
+              schedules: Mapping[str, tuple[float, np.ndarray]], phases_s: Mapping[str, Sequence[float]],
+              cycles_of: Mapping[str, Sequence[str]], fuel_density_kg_per_L: float,
+              default_test_weight: str) -> pd.DataFrame:
+    """Simulate every variant on its cycles; one row per variant and cycle.
+
+    Parameters
+    ----------
+    models : mapping
+        Test weight -> base :class:`Model`.
+    variants : DataFrame
+        Rows of :func:`read_study` (``NaN``/``None`` keeps the base value).
+    schedules : mapping
+        Cycle -> ``(step_s, target speeds [m/s])``.
+    phases_s : mapping
+        Cycle -> phase boundaries [s] (only the last, the run's end, matters here).
+    cycles_of : mapping
+        Test weight -> the cycles to run.
+    fuel_density_kg_per_L : float
+        Vehicle-test fuel density, for volumetric mpg.
+
+    Returns
+    -------
+    DataFrame
+        ``variant`` and the factors, ``cycle``, ``distance_mi``, ``fuel_g``,
+        ``mpg``, ``energy_conservation_pct``, ``pct_time_off_trace_2mph``.
+    """
+    rows = []
+    opts = core.default_options(trace_every=10**9)  # sums only; no trace kept
+    for v in variants.itertuples(index=False):
+        tw = v.test_weight if isinstance(v.test_weight, str) else default_test_weight
+        if tw not in models:
+            raise KitError("study", f"a test weight of the kit ({', '.join(models)})", column="test_weight", found=tw)
+        model = vary_model(
+            models[tw], gear_ratios,
+            road_load_scale=1.0 if pd.isna(v.road_load_scale) else float(v.road_load_scale),
+            displacement_scale=1.0 if pd.isna(v.displacement_scale) else float(v.displacement_scale),
+            final_drive_ratio=None if pd.isna(v.final_drive_ratio) else float(v.final_drive_ratio),
+            shift_strategy=v.shift_strategy if isinstance(v.shift_strategy, str) else None,
+        )
+        for cyc in cycles_of[tw]:
+            sdt, sched = schedules[cyc]
+            bounds = np.array([0.0, float(phases_s[cyc][-1])])
+            acc, _ = core.run(model, sched, float(sdt), bounds, opts)
+            a = acc.sum(axis=0)
+            names = core.ACC_NAMES
+            get = dict(zip(names, a))
+            fuel_g = get["fuel_map_g"] + get["fuel_accel_g"] + get["fuel_tipin_g"]
+            dist_mi = get["distance_m"] / METRES_PER_MILE
+            gal = fuel_g / 1000.0 / fuel_density_kg_per_L / LITRES_PER_GALLON
+            sinks = sum(get[n] for n in SINK_TERMS)
+            rows.append({
+                "variant": v.variant, "test_weight": tw,
+                "road_load_scale": v.road_load_scale, "displacement_scale": v.displacement_scale,
+                "final_drive_ratio": v.final_drive_ratio, "shift_strategy": v.shift_strategy,
+                "cycle": cyc, "distance_mi": dist_mi, "fuel_g": fuel_g, "mpg": dist_mi / gal if gal > 0 else math.nan,
+                "energy_conservation_pct": 100.0 * sinks / get["engine_positive_work_J"],
+                "pct_time_off_trace_2mph": 100.0 * get["time_off_trace_s"] / get["time_s"],
+            })
+    return pd.DataFrame(rows)
+
+
+def load_schedules(paths: Mapping[str, str | Path]) -> dict[str, tuple[float, np.ndarray]]:
+    """Cycle -> ``(step_s, target speeds [m/s])`` from schedule files."""
+    return {c: read_cycle(p) for c, p in paths.items()}

@@ -1,0 +1,116 @@
+"""Sweeps: study files, variant physics, and the sweep DAG under the SLURM profile."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pipeline.errors import KitError
+from simulate.inputs import S_J_ENGINE, S_RL_A, S_RL_B, S_RL_C, S_STRATEGY
+from simulate.sweep import n_batches, read_study, vary_model
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def write(tmp_path, text):
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_full_factorial_has_the_product_of_levels(tmp_path):
+    """2 x 3 x 2 levels = 12 variants (hand count); an omitted factor keeps the kit's value."""
+    p = write(tmp_path, "vehicle: v\nfactors:\n  road_load_scale: [0.9, 1.1]\n  final_drive_ratio: [2.5, 3, 3.5]\n"
+                        "  shift_strategy: [alphashift, table]\n")
+    settings, table = read_study(p)
+    assert len(table) == 12 and table["variant"].tolist() == list(range(12))
+    assert table["displacement_scale"].isna().all()
+    assert settings["batch_size"] == 100 and n_batches(12, 5) == 3
+
+
+@pytest.mark.parametrize("text, pattern", [
+    ("vehicle: v\nfactors: {road_load: [1]}\n", r"factors\.road_load"),
+    ("vehicle: v\nfactors: {road_load_scale: [-1]}\n", r"road_load_scale > 0"),
+    ("vehicle: v\nfactors: {shift_strategy: [fuzzy]}\n", r"shift_strategy one of"),
+    ("factors: {road_load_scale: [1]}\n", r"column 'vehicle'"),
+    ("vehicle: v\n", r"exactly one of factors"),
+    ("vehicle: v\nvariants: [{final_drive: 3}]\n", r"variants\[0\]\.final_drive"),
+    ("vehicle: v\nbatchsize: 3\nfactors: {road_load_scale: [1]}\n", r"column 'batchsize'"),
+])
+def test_bad_study_is_named(tmp_path, text, pattern):
+    with pytest.raises(KitError, match=pattern):
+        read_study(write(tmp_path, text))
+
+
+@pytest.fixture(scope="module")
+def base_model(tmp_path_factory):
+    """The simulator tests' synthetic vehicle (tests/simfixtures.py), at its 'heavy' weight."""
+    import simfixtures as fx
+    from pipeline.simulation_params import SimulationParameters
+    from simulate import inputs
+
+    p = SimulationParameters()
+    d = inputs.load_derived(fx.write_derived(tmp_path_factory.mktemp("derived")), fx.SETUP, p)
+    return d.model(fx.SETUP, "heavy", p)
+
+
+def test_displacement_scaling_keeps_bsfc(base_model):
+    """Constant BMEP and BSFC: fuel at (n, s·T) is s·fuel(n, T); inertia and max torque scale by s;
+    K by 1/sqrt(s) so the stall speed at the scaled torque is unchanged (hand derivation)."""
+    m = base_model
+    s = 1.4
+    v = vary_model(m, [1.0] * len(m.ratio), displacement_scale=s)
+    np.testing.assert_allclose(v.e_t, m.e_t * s)
+    np.testing.assert_allclose(v.e_fuel, m.e_fuel * s)
+    np.testing.assert_allclose(v.e_tmax, m.e_tmax * s)
+    assert v.sc[S_J_ENGINE] == pytest.approx(m.sc[S_J_ENGINE] * s)
+    # stall: n = K sqrt(T) -> with T' = sT and K' = K/sqrt(s), n' = n
+    np.testing.assert_allclose(v.c_k * np.sqrt(s * 100.0), m.c_k * np.sqrt(100.0))
+    assert m.e_t[0] != v.e_t[0]  # the base is not modified
+
+
+def test_road_load_final_drive_and_strategy(base_model):
+    m = base_model
+    ratios = [3.0, 2.0, 1.0, 0.8][: len(m.ratio)]
+    v = vary_model(m, ratios, road_load_scale=0.8, final_drive_ratio=4.0, shift_strategy="table")
+    for k in (S_RL_A, S_RL_B, S_RL_C):
+        assert v.sc[k] == pytest.approx(0.8 * m.sc[k])
+    np.testing.assert_allclose(v.ratio, np.asarray(ratios) * 4.0)
+    assert v.sc[S_STRATEGY] == 1.0
+
+
+@pytest.mark.slow
+def test_sweep_dag_is_valid_under_the_slurm_profile():
+    """Dry run of a sweep with the cluster profile: the DAG builds with Snakemake's SLURM executor."""
+    pytest.importorskip("snakemake_executor_plugin_slurm")
+    exe = Path(sys.executable).with_name("snakemake")
+    r = subprocess.run([str(exe), "--profile", "profiles/slurm", "-n", "--forceall",
+                        "reports/studies/example/summary.html"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:] + r.stdout[-3000:]
+    out = r.stdout + r.stderr
+    assert "study_batch" in out and "study_summary" in out
+
+
+def test_unvaried_batch_equals_a_plain_run(base_model, cycles_mirror):
+    """A variant that changes nothing gives the simulator's own fuel for the cycle (same loop)."""
+    from simulate import results
+    from simulate.inputs import read_cycle
+    from simulate.sweep import run_batch
+
+    sdt, sched = read_cycle(cycles_mirror / "hwfet.csv")
+    plain = results.simulate_run(base_model, sdt, sched, (0.0, 765.0))
+    fuel_plain = plain.acc[["fuel_map_g", "fuel_accel_g", "fuel_tipin_g"]].to_numpy().sum()
+    variants = pd.DataFrame([{"variant": 0, "test_weight": "heavy", "road_load_scale": None,
+                              "displacement_scale": None, "final_drive_ratio": None, "shift_strategy": None}])
+    out = run_batch({"heavy": base_model}, [1.0], variants, {"hwfet": (sdt, sched)}, {"hwfet": (0.0, 765.0)},
+                    {"heavy": ["hwfet"]}, 0.742, "heavy")
+    assert out.loc[0, "fuel_g"] == pytest.approx(fuel_plain, rel=1e-12)
+    assert abs(out.loc[0, "energy_conservation_pct"] - 100) <= 0.01

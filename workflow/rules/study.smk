@@ -1,0 +1,71 @@
+# Sweeps: studies/<study>.yaml -> batches of variants -> one table and a summary page.
+
+from simulate.sweep import n_batches, read_study  # noqa: E402
+
+STUDIES = sorted(p.stem for p in Path("studies").glob("*.yaml"))
+SWEEP_CODE = ["simulate/sweep.py", "simulate/inputs.py", "simulate/core.py", "simulate/lookup.py",
+              "simulate/shift.py", "simulate/results.py", "pipeline/simulation_params.py"]
+
+
+def _study(name):
+    return read_study(f"studies/{name}.yaml")
+
+
+def study_batches(wildcards):
+    settings, table = _study(wildcards.study)
+    n = n_batches(len(table), settings["batch_size"])
+    return [f"reports/studies/{wildcards.study}/batches/{i:04d}.csv" for i in range(n)]
+
+
+def study_inputs(wildcards):
+    settings, _ = _study(wildcards.study)
+    v = settings["vehicle"]
+    kit = load_kit(v)
+    cycles = settings["cycles"] or kit_cycles(v)
+    return {
+        "kit_check": f"derived/{v}/kit_check.json",
+        "vehicle_yaml": str(kit.path("vehicle")),
+        "engine": f"derived/{v}/engine.nc",
+        "transmission": f"derived/{v}/transmission.nc",
+        "converter": f"derived/{v}/torque_converter.nc",
+        "vehicle_json": f"derived/{v}/vehicle.json",
+        "cycles": [cycle_csv(v, c) for c in cycles],
+    }
+
+
+wildcard_constraints:
+    study="|".join(STUDIES) if STUDIES else "no-study-found",
+    batch="[0-9]{4}",
+
+
+rule study_batch:
+    input:
+        unpack(study_inputs),
+        study="studies/{study}.yaml",
+        code=code(*SWEEP_CODE, "workflow/scripts/study_batch.py"),
+    output:
+        csv="reports/studies/{study}/batches/{batch}.csv",
+    params:
+        batch=lambda w: int(w.batch),
+    resources:
+        runtime=30,
+    log:
+        "logs/studies/{study}/batch_{batch}.log",
+    script:
+        "../scripts/study_batch.py"
+
+
+rule study_summary:
+    input:
+        batches=study_batches,
+        study="studies/{study}.yaml",
+        code=code("simulate/sweep.py", "reporting/study.py", "reporting/templates/study.html.j2",
+                  "workflow/scripts/study_summary.py"),
+    output:
+        csv="reports/studies/{study}/results.csv",
+        prov="reports/studies/{study}/results.csv.prov.json",
+        html="reports/studies/{study}/summary.html",
+    log:
+        "logs/studies/{study}/summary.log",
+    script:
+        "../scripts/study_summary.py"

@@ -1,0 +1,22 @@
+"""Gather a study's batches into one table and its summary page."""
+
+import pandas as pd
+
+from pipeline.provenance import write_provenance, write_text
+from pipeline.workflow import run
+from reporting.study import build_summary
+from simulate.sweep import read_study
+
+
+def main(smk):
+    settings, table = read_study(smk.input.study)
+    results = pd.concat([pd.read_csv(p) for p in smk.input.batches], ignore_index=True)
+    results = results.sort_values(["variant", "cycle"], kind="stable").reset_index(drop=True)
+    write_text(smk.output.csv, results.to_csv(index=False, lineterminator="\n", float_format="%.10g"))
+    write_provenance(smk.output.csv, rule="study_summary", function="simulate.sweep.run_batch",
+                     inputs={"study": smk.input.study, "batches": list(smk.input.batches)},
+                     params={"settings": settings, "n_variants": len(table)})
+    write_text(smk.output.html, build_summary(smk.wildcards.study, settings, results))
+
+
+run(snakemake, main)  # noqa: F821
