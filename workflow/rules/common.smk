@@ -20,7 +20,10 @@ wildcard_constraints:
     test_weight="[A-Za-z0-9_]+",
 
 
-KIT_CHECK = "derived/{vehicle}/kit_check.json"
+# The whole-kit check runs before anything else; rules take it as ancient() so that a change to one
+# raw file reruns only the rules that read that file (each lists its own raw files as inputs).
+KIT_CHECK_FILE = "derived/{vehicle}/kit_check.json"
+KIT_CHECK = ancient(KIT_CHECK_FILE)
 
 
 def kit_file(kind):

@@ -6,18 +6,24 @@ rule kit_check:
         kit=kit_files_present,
         code=code("workflow/scripts/kit_check.py"),
     output:
-        check=KIT_CHECK,
-        prov=KIT_CHECK + ".prov.json",
+        check=KIT_CHECK_FILE,
+        prov=KIT_CHECK_FILE + ".prov.json",
     log:
         "logs/{vehicle}/kit_check.log",
     script:
         "../scripts/kit_check.py"
 
 
+def kit_test_results(wildcards):
+    kit = load_kit(wildcards.vehicle)
+    return [str(kit.path("test_results"))] if kit.has("test_results") else []
+
+
 rule test_results:
     input:
         check=KIT_CHECK,
-        kit=kit_files_present,
+        results=kit_test_results,
+        vehicle=kit_file("vehicle"),
         code=code("workflow/scripts/test_results.py"),
     output:
         csv="derived/{vehicle}/test_results.csv",

@@ -37,7 +37,7 @@ rule report:
         engine="derived/{vehicle}/engine.nc",
         converter="derived/{vehicle}/torque_converter.nc",
         vehicle_json="derived/{vehicle}/vehicle.json",
-        kit_check=KIT_CHECK,
+        kit_check=KIT_CHECK_FILE,
         vehicle_yaml=kit_file("vehicle"),
         kit_provenance=kit_provenance_yaml,
         code=code("reporting/build.py", "reporting/figures.py", "reporting/templates/report.html.j2",

@@ -23,7 +23,7 @@ def study_inputs(wildcards):
     kit = load_kit(v)
     cycles = settings["cycles"] or kit_cycles(v)
     return {
-        "kit_check": f"derived/{v}/kit_check.json",
+        "kit_check": ancient(f"derived/{v}/kit_check.json"),
         "vehicle_yaml": str(kit.path("vehicle")),
         "engine": f"derived/{v}/engine.nc",
         "transmission": f"derived/{v}/transmission.nc",
