@@ -44,3 +44,11 @@ driveline:
   oil_temp_C: 93.0                  # warm oil for the coastdown model
   coast_mass_factor: 1.015          # effective mass = ETW x 1.015
   coast_engine_torque_Nm: null      # null: the engine's motoring torque from engine.nc
+
+# Simulator workflow settings (model parameters are the kit's simulation: block, docs/simulator.md)
+simulate:
+  closure_tol_pct: 0.01       # a run whose energy audit closes worse than this fails the job
+
+# Report
+report:
+  band_pct: 3.0               # the +/- band the verdict counts phases within

@@ -1,0 +1,154 @@
+"""Command line: ``python -m simulate run <vehicle>`` and ``python -m simulate bench <vehicle>``.
+
+``run`` simulates the kit's test weights and cycles from ``derived/<vehicle>/``
+and prints the results and the energy closure (``--write`` also writes
+``reports/<vehicle>/`` as the workflow would, without provenance).
+``bench`` prints, per cycle, milliseconds per run at the kit's step: warm (in
+this process, after a first run) and cold (a new process, imports included).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def _setup(args):
+    from pipeline.kit import load_kit
+    from simulate import inputs
+
+    kit = load_kit(args.vehicle, root=args.root)
+    setup = inputs.setup_from_kit(kit)
+    params = kit.config.simulation
+    derived_dir = Path(args.derived) if args.derived else Path(args.root) / "derived" / args.vehicle
+    derived = inputs.load_derived(derived_dir, setup, params)
+    return kit, setup, params, derived
+
+
+def _cycles_dir(args) -> Path:
+    return Path(args.cycles) if args.cycles else Path(args.root) / "derived" / "cycles"
+
+
+def cmd_run(args) -> int:
+    import pandas as pd
+
+    from simulate import performance, results
+
+    kit, setup, params, derived = _setup(args)
+    only = None
+    if args.test_weight or args.cycle:
+        only = {tw: [c for c in cyc if not args.cycle or c in args.cycle]
+                for tw, (_, cyc) in setup.test_weights.items() if not args.test_weight or tw in args.test_weight}
+    measured_path = Path(args.derived or Path(args.root) / "derived" / args.vehicle) / "test_results.csv"
+    measured = results.read_measured(measured_path)
+    t0 = time.perf_counter()
+    vr = results.simulate_vehicle(derived, setup, params, _cycles_dir(args), measured, only=only)
+    elapsed = time.perf_counter() - t0
+    cols = ["test_weight", "cycle", "phase", "distance_mi", "fuel_g", "mpg", "mpg_avg", "error_pct",
+            "co2_g_per_mi", "pct_time_off_trace_2mph", "upshifts", "downshifts"]
+    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.float_format", "{:.3f}".format):
+        print(vr.results[cols].to_string(index=False))
+        a = vr.audit.loc[vr.audit["phase"] == "all", ["test_weight", "cycle", "energy_conservation_pct"]]
+        print(a.to_string(index=False, float_format="{:.6f}".format))
+    print(f"{len(vr.runs)} runs in {elapsed:.2f} s")
+    if args.write:
+        out = Path(args.root) / "reports" / args.vehicle
+        models = {tw: derived.model(setup, tw, params) for tw in {r.test_weight for r in vr.runs}}
+        perf = performance.performance_table(models)
+        traces = {(r.test_weight, r.cycle): out / "traces" / f"{r.test_weight}_{r.cycle}.nc" for r in vr.runs}
+        results.write_outputs(vr, perf, results_csv=out / "results.csv", audit_csv=out / "audit.csv",
+                              performance_csv=out / "performance.csv", trace_paths=traces)
+        print(f"wrote {out}")
+    return 0 if results.closure_ok(vr.audit) else 2
+
+
+def _one_run_ms(args, cycle: str, repeats: int) -> tuple[float, list[float]]:
+    """First-run time and the warm times of ``repeats`` further runs [ms]."""
+    import numpy as np
+
+    from simulate import core, inputs, results
+
+    kit, setup, params, derived = _setup(args)
+    tw = args.test_weight[0] if args.test_weight else next(iter(setup.test_weights))
+    model = derived.model(setup, tw, params)
+    path = results.cycle_path(setup, cycle, _cycles_dir(args))
+    sdt, sched = inputs.read_cycle(path)
+    bounds = np.asarray(setup.cycles[cycle], dtype=float)
+    opts = core.default_options(trace_every=max(1, round(0.1 / params.step_s)))
+    t0 = time.perf_counter()
+    core.run(model, sched, sdt, bounds, opts)
+    first = (time.perf_counter() - t0) * 1e3
+    warm = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        core.run(model, sched, sdt, bounds, opts)
+        warm.append((time.perf_counter() - t0) * 1e3)
+    return first, warm
+
+
+def cmd_cold(args) -> int:
+    """One run in this fresh process; prints nothing (the parent times the process)."""
+    _one_run_ms(args, args.cycle[0], 0)
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from pipeline.kit import load_kit
+
+    kit = load_kit(args.vehicle, root=args.root)
+    cycles = args.cycle or list(kit.config.cycles)
+    print(f"{args.vehicle}: step {kit.config.simulation.step_s} s, ms per run "
+          f"(warm: min/median of {args.repeats} after a first run; cold: new process, imports included)")
+    print(f"{'cycle':8s} {'warm_min':>9s} {'warm_med':>9s} {'cold':>9s} {'first':>9s}")
+    for cyc in cycles:
+        first, warm = _one_run_ms(args, cyc, args.repeats)
+        cmd = [sys.executable, "-m", "simulate", "_cold", args.vehicle, "--cycle", cyc, "--root", args.root]
+        if args.derived:
+            cmd += ["--derived", args.derived]
+        if args.cycles:
+            cmd += ["--cycles", args.cycles]
+        if args.test_weight:
+            cmd += ["--test-weight", args.test_weight[0]]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])})
+        cold = (time.perf_counter() - t0) * 1e3
+        print(f"{cyc:8s} {min(warm):9.1f} {statistics.median(warm):9.1f} {cold:9.1f} {first:9.1f}")
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m simulate", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    for name, fn, helptext in (("run", cmd_run, "simulate and print results"),
+                               ("bench", cmd_bench, "ms per run per cycle, warm and cold"),
+                               ("_cold", cmd_cold, argparse.SUPPRESS)):
+        p = sub.add_parser(name, help=helptext)
+        p.add_argument("vehicle")
+        p.add_argument("--root", default=".", help="project folder holding raw/ and derived/")
+        p.add_argument("--derived", help="folder of the derived inputs (default derived/<vehicle>)")
+        p.add_argument("--cycles", help="folder of the schedules (default derived/cycles)")
+        p.add_argument("--test-weight", action="append", help="only this test weight (repeatable)")
+        p.add_argument("--cycle", action="append", help="only this cycle (repeatable)")
+        p.set_defaults(fn=fn)
+        if name == "run":
+            p.add_argument("--write", action="store_true", help="also write reports/<vehicle>/")
+        if name == "bench":
+            p.add_argument("--repeats", type=int, default=10)
+    args = ap.parse_args(argv)
+    from pipeline.errors import KitError, PipelineError
+
+    try:
+        return args.fn(args)
+    except (KitError, PipelineError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,203 @@
+"""Shift strategies, called by the core at the transmission controller's rate.
+
+Two strategies, chosen by the kit (``simulation.shift_strategy``):
+
+* :func:`alphashift_gear` (default): among the gears that keep engine speed
+  and torque reserve within limits, the one burning least fuel for the
+  engine power asked, with a fuel hysteresis, an extra torque-reserve margin
+  for leaving the present gear and a minimum time in gear;
+* :func:`table_gear`: the derived shift table (upshift and downshift vehicle
+  speed against pedal), the pedal taken from the engine power asked, as the
+  study found the car does.
+
+References
+----------
+SAE 2015-01-1140, Benchmarking and Modeling of a Conventional Mid-Size Car Using ALPHA
+(shift table with pedal tracking engine power; the parametric "ALPHAshift" strategy).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from simulate.inputs import (
+    S_AS_HYST,
+    S_AS_MIN_TIME,
+    S_AS_RESERVE,
+    S_AS_RESERVE_HYST,
+    S_IDLE_RPM,
+    S_N_GEARS,
+    S_N_MAX_RPM,
+    S_N_MIN_RPM,
+    S_PMAX_W,
+    S_RADIUS,
+)
+from simulate.lookup import bilinear, interp1, interp1_row
+
+RPM_PER_RADPS = 30.0 / math.pi
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def gear_engine_speed_rpm(ratio, sc, gear, speed_mps):
+    """Engine speed gear ``gear`` (0-based) would give at ``speed_mps``, floored at idle for first gear [rpm].
+
+    Notes
+    -----
+    :math:`n = G_g v / r \\cdot 30/\\pi`, with the converter slip ignored; in
+    first gear the open converter keeps the engine at least at idle.
+    """
+    n = ratio[gear] * speed_mps / sc[S_RADIUS] * RPM_PER_RADPS
+    if gear == 0 and n < sc[S_IDLE_RPM]:
+        n = sc[S_IDLE_RPM]
+    return n
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def max_power_gear(ratio, sc, e_n, e_tmax, speed_mps):
+    """The gear giving most engine power at ``speed_mps`` without exceeding the speed limit.
+
+    Ties go to the lower gear. Used when no gear can deliver the power asked
+    with the torque reserve (full pedal, steep demand).
+    """
+    ng = int(sc[S_N_GEARS])
+    best = ng - 1
+    best_p = -1.0
+    for j in range(ng):
+        n = gear_engine_speed_rpm(ratio, sc, j, speed_mps)
+        if n > sc[S_N_MAX_RPM]:
+            continue
+        p = interp1(e_n, e_tmax, n) * n / RPM_PER_RADPS
+        if p > best_p * (1.0 + 1e-9):
+            best_p = p
+            best = j
+    return best
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def alphashift_gear(ratio, sc, e_n, e_t, e_fuel, e_tmax, gear, speed_mps, engine_power_W, time_in_gear_s):
+    """Least-fuel gear for the engine power asked, within speed and torque-reserve limits.
+
+    Parameters
+    ----------
+    ratio, sc, e_n, e_t, e_fuel, e_tmax : ndarray
+        Fields of ``simulate.inputs.Model`` (passed apart: a numba call taking the
+        whole named tuple pays a reference-count update per array).
+    gear : int
+        Present gear, 0-based.
+    speed_mps : float
+        Vehicle speed [m/s].
+    engine_power_W : float
+        Engine brake power asked by the driver [W] (>= 0).
+    time_in_gear_s : float
+        Time since the last shift ended [s].
+
+    Returns
+    -------
+    int
+        The gear to be in, 0-based.
+
+    Notes
+    -----
+    Gear :math:`g` is feasible when :math:`n_{min} \\le n_g \\le n_{max}`
+    (first gear exempt from :math:`n_{min}`: the converter slips) and
+    :math:`P/\\omega_g \\le (1 - r) T_{max}(n_g)`, with reserve :math:`r`
+    raised by the reserve hysteresis for gears other than the present one.
+    Among the feasible gears the one with least :math:`\\dot m_f(n_g, P/\\omega_g)`
+    wins. A present gear outside the speed limits or unable to deliver the
+    power at all is left at once (for the least-fuel feasible gear, else the
+    least-fuel gear that can deliver, else the most powerful one); otherwise
+    the gear is held for the minimum time, then left when it no longer meets
+    the reserve or another gear saves more than the fuel hysteresis.
+
+    References
+    ----------
+    SAE 2015-01-1140, Benchmarking and Modeling of a Conventional Mid-Size Car Using ALPHA.
+    """
+    ng = int(sc[S_N_GEARS])
+    base = sc[S_AS_RESERVE]
+    best = -1          # least fuel among gears meeting the reserve
+    best_fuel = math.inf
+    able = -1          # least fuel among gears that can deliver the power at all
+    able_fuel = math.inf
+    cur_able = False
+    cur_reserve = False
+    cur_fuel = math.inf
+    for j in range(ng):
+        n = gear_engine_speed_rpm(ratio, sc, j, speed_mps)
+        if n > sc[S_N_MAX_RPM]:
+            continue
+        if j > 0 and n < sc[S_N_MIN_RPM]:
+            continue
+        w = n / RPM_PER_RADPS
+        tq = engine_power_W / w
+        t_max = interp1(e_n, e_tmax, n)
+        if tq > t_max:
+            continue
+        f = bilinear(e_n, e_t, e_fuel, n, tq)
+        if j == gear:
+            cur_able = True
+            cur_fuel = f
+            cur_reserve = tq <= (1.0 - base) * t_max
+        if f < able_fuel:
+            able_fuel = f
+            able = j
+        reserve = base if j == gear else base + sc[S_AS_RESERVE_HYST]
+        if tq <= (1.0 - reserve) * t_max and f < best_fuel:
+            best_fuel = f
+            best = j
+    if not cur_able:
+        # outside the speed limits or unable to deliver the power: shift now
+        if best >= 0:
+            return best
+        if able >= 0:
+            return able
+        return max_power_gear(ratio, sc, e_n, e_tmax, speed_mps)
+    if time_in_gear_s < sc[S_AS_MIN_TIME]:
+        return gear
+    if not cur_reserve and best >= 0:
+        return best
+    if best >= 0 and best != gear and best_fuel < cur_fuel * (1.0 - sc[S_AS_HYST]):
+        return best
+    return gear
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def pedal_from_power_pct(sc, engine_power_W):
+    """Pedal position the shift table is read at: engine power asked over rated power [%].
+
+    Notes
+    -----
+    :math:`p = 100 \\min(1, P / P_{max})`; the study found pedal tracks engine power.
+
+    References
+    ----------
+    SAE 2015-01-1140, Benchmarking and Modeling of a Conventional Mid-Size Car Using ALPHA.
+    """
+    x = 100.0 * engine_power_W / sc[S_PMAX_W]
+    if x < 0.0:
+        return 0.0
+    if x > 100.0:
+        return 100.0
+    return x
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def table_gear(sc, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps, engine_power_W):
+    """Next gear from the derived shift table (one step at a time), 0-based.
+
+    Upshift when the vehicle speed exceeds the upshift speed of the present
+    gear at the present pedal; downshift when it falls below the downshift
+    speed; gears without a curve never shift that way.
+    """
+    ng = int(sc[S_N_GEARS])
+    pedal = pedal_from_power_pct(sc, engine_power_W)
+    v_mph = speed_mps / 0.44704
+    if gear < ng - 1 and su_len[gear] > 0:
+        if v_mph > interp1_row(su_p, su_v, su_len, gear, pedal):
+            return gear + 1
+    if gear > 0 and sd_len[gear] > 0:
+        if v_mph < interp1_row(sd_p, sd_v, sd_len, gear, pedal):
+            return gear - 1
+    return gear

@@ -1,0 +1,112 @@
+"""``python -m simulate run`` on a synthetic kit (tests/simfixtures.py) in a temporary project."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+import simfixtures as fx
+from simulate import inputs
+from simulate.__main__ import main
+
+KIT_YAML = """
+name: synthetic five-speed
+engine:
+  displacement_L: 2.0
+  idle_speed_rpm: 700
+  idle_fuel_g_per_s: {value: 0.2, source: "assumed: test"}
+  full_load_throttle_pct: 99
+  map_fuel: map
+torque_converter: {mass_kg: 10.0, diameter_m: 0.25, impeller_share: 0.6667}
+transmission:
+  gear_ratios: [3.5, 2.1, 1.4, 1.0, 0.75]
+  final_drive_ratio: 3.2
+tire: {size: 205/55R16, rolling_radius_m: 0.31}
+fuels:
+  vehicle: {name: test fuel, density_kg_per_L: 0.74, lhv_MJ_per_kg: 43.0, carbon_weight_fraction: 0.86}
+  map: {name: map fuel, density_kg_per_L: 0.75, lhv_MJ_per_kg: 41.0, carbon_weight_fraction: 0.83}
+test_weights:
+  heavy: {etw_lb: 3500, target_A_N: 142.0, target_B_N_per_mps: 2.5, target_C_N_per_mps2: 0.42, cycles: [hwfet]}
+accessories: {alternator_efficiency: 0.7, mechanical_W: 50, electrical_load_from: heavy}
+cycles:
+  hwfet: {phases_s: [0, 765]}
+simulation:
+  lockup: {slip_target_rpm: {value: 40, source: "assumed: test"}}
+"""
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory):
+    root = tmp_path_factory.mktemp("proj")
+    (root / "raw" / "epa" / "fixkit").mkdir(parents=True)
+    (root / "raw" / "epa" / "fixkit" / "vehicle.yaml").write_text(KIT_YAML)
+    fx.write_derived(root / "derived" / "fixkit")
+    return root
+
+
+def test_setup_from_kit_reads_vehicle_yaml(project):
+    from pipeline.kit import load_kit
+
+    kit = load_kit("fixkit", root=project)
+    s = inputs.setup_from_kit(kit)
+    assert s.gear_ratios == fx.GEAR_RATIOS and s.final_drive_ratio == fx.FINAL_DRIVE
+    assert s.test_weights == {"heavy": (3500.0, ("hwfet",))}
+    assert s.cycles["hwfet"] == (0.0, 765.0)
+    assert kit.config.simulation.lockup.slip_target_rpm == 40.0
+
+
+def test_run_writes_reports(project, capsys):
+    rc = main(["run", "fixkit", "--root", str(project), "--cycles", str(fx.CYCLES_MIRROR), "--write"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "hwfet" in out and "100.000000" in out
+    res = pd.read_csv(project / "reports" / "fixkit" / "results.csv")
+    assert list(res["cycle"]) == ["hwfet"]
+    assert res["distance_mi"].iloc[0] == pytest.approx(10.26, abs=0.02)  # HWFET is 10.26 mi
+    assert (project / "reports" / "fixkit" / "traces" / "heavy_hwfet.nc").is_file()
+    perf = pd.read_csv(project / "reports" / "fixkit" / "performance.csv")
+    assert perf["t_0_60_mph_s"].iloc[0] > 0
+
+
+def test_missing_derived_file_is_a_clean_error(project, tmp_path, capsys):
+    rc = main(["run", "fixkit", "--root", str(project), "--derived", str(tmp_path), "--cycles", str(fx.CYCLES_MIRROR)])
+    assert rc == 1
+    assert "engine.nc" in capsys.readouterr().err
+
+
+def test_measured_trace_replaces_the_schedule(project):
+    """A kit trace tied to (heavy, hwfet) by fuel_meter.csv is followed instead of the schedule:
+    the trace is the HWFET schedule at 95 % speed, so the distance is 95 % of 10.26 mi."""
+    from pipeline.kit import load_kit
+    from pipeline.simulation_params import SimulationParameters
+    from simulate import results
+
+    kit_dir = project / "raw" / "epa" / "fixkit"
+    sched = pd.read_csv(fx.CYCLES_MIRROR / "hwfet.csv")
+    (kit_dir / "traces").mkdir(exist_ok=True)
+    pd.DataFrame({"time_s": sched["time_s"], "vehicle_speed_mph": 0.95 * sched["speed_mph"]}).to_csv(
+        kit_dir / "traces" / "t1.csv", index=False)
+    sched.rename(columns={"speed_mph": "vehicle_speed_mph"}).to_csv(kit_dir / "traces" / "orphan.csv", index=False)
+    (kit_dir / "fuel_meter.csv").write_text(
+        "test_id,test_weight,cycle,bag_fuel_g,meter_fuel_g\nt1,heavy,hwfet,700,680\nt2,heavy,hwfet,701,681\n")
+    try:
+        kit = load_kit("fixkit", root=project)
+        targets, unmatched = inputs.kit_trace_targets(kit)
+        assert list(targets) == [("heavy", "hwfet")] and unmatched == ["orphan"]
+        assert targets["heavy", "hwfet"][0] == "t1"
+        p = SimulationParameters()
+        d = inputs.load_derived(project / "derived" / "fixkit", fx.SETUP, p)
+        vr = results.simulate_vehicle(d, fx.SETUP, p, fx.CYCLES_MIRROR, only={"heavy": ["hwfet"]}, targets=targets)
+        r = vr.results.iloc[0]
+        assert r["target"] == "trace:t1"
+        assert r["distance_mi"] == pytest.approx(0.95 * 10.257, rel=2e-3)
+    finally:
+        for f in ("traces/t1.csv", "traces/orphan.csv", "fuel_meter.csv"):
+            (kit_dir / f).unlink()
+
+
+def test_trace_target_resamples_to_its_median_step():
+    """Samples at 0, 0.5, 1.0, 1.5 s of 0, 1, 2, 3 mph: step 0.5 s, speeds × 0.44704 m/s per mph."""
+    step, v = inputs.trace_target([0.0, 0.5, 1.0, 1.5], [0.0, 1.0, 2.0, 3.0])
+    assert step == 0.5
+    assert v == pytest.approx([0.0, 0.44704, 0.89408, 1.34112])

@@ -1,0 +1,56 @@
+# The bundled simulator: every test weight x cycle of a vehicle in ONE job, so numba's
+# compile (or cache load) is paid once. The outputs depend on the kit (one trace per run),
+# so one rule is made per vehicle at parse time; a kit that does not load gets none (its
+# kit_check rule reports why).
+
+SIMULATE_CODE = ["simulate/__init__.py", "simulate/inputs.py", "simulate/lookup.py", "simulate/core.py",
+                 "simulate/shift.py", "simulate/results.py", "simulate/performance.py",
+                 "pipeline/simulation_params.py", "workflow/scripts/simulate_vehicle.py"]
+
+
+def _simulate_runs(vehicle):
+    kit = load_kit(vehicle)
+    return [(tw, c) for tw, w in kit.config.test_weights.items() for c in w.cycles.value]
+
+
+for _v in VEHICLES:
+    try:
+        _runs = _simulate_runs(_v)
+        _kit = load_kit(_v)
+        _yaml = str(_kit.path("vehicle"))
+        # measured traces and the files tying their test ids to test weights and cycles
+        _traces = [str(p) for p in _kit.trace_files().values()]
+        if _traces:
+            _traces += [str(_kit.path(k)) for k in ("fuel_meter", "accessory_load") if _kit.has(k)]
+    except Exception:  # an invalid kit: kit_check says why
+        continue
+    _cycles = sorted({c for _, c in _runs})
+
+    rule:
+        name:
+            f"simulate_{_v}"
+        input:
+            kit_check=ancient(f"derived/{_v}/kit_check.json"),
+            vehicle_yaml=_yaml,
+            engine=f"derived/{_v}/engine.nc",
+            transmission=f"derived/{_v}/transmission.nc",
+            converter=f"derived/{_v}/torque_converter.nc",
+            vehicle_json=f"derived/{_v}/vehicle.json",
+            test_results=f"derived/{_v}/test_results.csv",
+            cycles=[cycle_csv(_v, c) for c in _cycles],
+            traces=_traces,
+            code=code(*SIMULATE_CODE),
+        output:
+            results=f"reports/{_v}/results.csv",
+            audit=f"reports/{_v}/audit.csv",
+            performance=f"reports/{_v}/performance.csv",
+            traces=[f"reports/{_v}/traces/{tw}_{c}.nc" for tw, c in _runs],
+        params:
+            vehicle=_v,
+            cycles=_cycles,
+            runs=[f"{tw}|{c}" for tw, c in _runs],
+            closure_tol_pct=config.get("simulate", {}).get("closure_tol_pct", 0.01),
+        log:
+            f"logs/{_v}/simulate.log",
+        script:
+            "../scripts/simulate_vehicle.py"
