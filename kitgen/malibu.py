@@ -228,9 +228,13 @@ PARAMETERS: tuple[Param, ...] = (
     # --- fuel meter ---
     Param("fuel_meter_ratio", 0.9656, "-", "brief", "BRIEF fuel meter: the meter read 96.56 % of the bag fuel"),
     Param("fuel_meter_r2", 0.9999, "-", "brief", "BRIEF fuel meter: R2 0.9999"),
-    Param("cycle_phases_s", {"udds": [0, 505, 1369], "hwfet": [0, 765], "us06": [0, 130, 600],
+    Param("cycle_phases_s", {"udds": [0, 505, 1369], "hwfet": [0, 765], "us06": [0, 130, 495, 600],
                              "la92": [0, 300, 1435]}, "s", "brief",
-          "BRIEF phase boundaries: UDDS 505 s, US06 130 s, LA92 300 s (ends: the schedules' durations)"),
+          "BRIEF phase boundaries: UDDS 505 s, US06 130 s, LA92 300 s (ends: the schedules' durations); "
+          "US06 495 s: its city bag resumes there (EPA ALPHA phase times 235 s / 365 s)"),
+    Param("cycle_phase_of_segment", {"us06": [1, 2, 1]}, "-", "assumed", "assumed",
+          "interpretation: US06 phase 1 is the city bag (0-130 s and 495-600 s), as EPA's ALPHA and OMEGA "
+          "files time and measure it; other cycles: segment i is phase i"),
     Param("cycle_distances_mi", [7.45, 10.26, 8.01, 9.82], "mi", "assumed", "assumed",
           "udds, hwfet, us06, la92 nominal distances (EPA); only scale the bag fuel"),
     # --- idle ---
@@ -779,7 +783,8 @@ def gen_fuel_meter(p=P) -> pd.DataFrame:
         mpg = [MEASURED_MPG[("emissions", cyc, k)][1] for k in range(1, 10) if ("emissions", cyc, k) in MEASURED_MPG]
         bounds = np.asarray(p["cycle_phases_s"][cyc], dtype=float)
         share = np.diff(bounds) / bounds[-1]  # assumed: phase distance in proportion to phase time
-        gallons = float(sum(dist * s / m for s, m in zip(share, mpg)))
+        seg_phase = p["cycle_phase_of_segment"].get(cyc, list(range(1, len(share) + 1)))
+        gallons = float(sum(dist * s / mpg[k - 1] for s, k in zip(share, seg_phase)))
         bag = gallons * 3.785411784 * p["vehicle_fuel_density_kg_per_L"] * 1000.0
         if tw == "fuel_economy":
             bag *= math.sqrt(p["fuel_economy_etw_lb"] / p["emissions_etw_lb"])  # assumed: lighter car, less fuel

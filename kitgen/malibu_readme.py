@@ -63,6 +63,7 @@ This file is generated; edit `kitgen/malibu.py` or `kitgen/malibu_readme.py`, th
 | `test_weights.*` | 4,000 / 3,625 lb and their A, B, C | study (BRIEF vehicle table) |
 | `accessories.*` | 66 %, 50 W, from the emissions tests | study (BRIEF accessories) |
 | `cycles.*.phases_s` | 505 s, 130 s, 300 s | study (BRIEF phase boundaries) |
+| `cycles.us06.phases_s`, `phase_of_segment` | 0-130 s + 495-600 s = phase 1, 130-495 s = phase 2 | **interpretation**: the BRIEF says phase 1 starts with the first 130 s; EPA's ALPHA results time US06 phases 1/2 as 235 s / 365 s and OMEGA's phase distances (1.772 / 6.235 mi) are those of the city bag (both ends) and the highway bag (middle) |
 
 ## The reconstructed engine (truth of `engine_map.csv`, `wot_dyno.csv`, `engine_spindown.csv`)
 

@@ -190,10 +190,40 @@ class Accessories(_Strict):
 
 
 class Cycle(_Strict):
-    """Phase boundaries [s] of one cycle; ``file`` for a kit's own schedule."""
+    """Phase boundaries [s] of one cycle; ``file`` for a kit's own schedule.
+
+    ``phases_s`` cuts the cycle into segments. By default segment *i* is
+    phase *i*. A phase made of separate stretches (US06's city bag is its
+    first 130 s and its last 105 s) is declared with ``phase_of_segment``:
+    one phase number (1-based) per segment, e.g. ``phases_s: [0, 130, 495,
+    600]`` with ``phase_of_segment: [1, 2, 1]``.
+    """
 
     phases_s: Quantity[Annotated[list[NonNegative], Field(min_length=2)]]
+    phase_of_segment: Quantity[list[Annotated[int, Field(ge=1)]]] | None = None
     file: str | None = None
+
+    @model_validator(mode="after")
+    def _segments(self):
+        if self.phase_of_segment is not None:
+            n_seg = len(self.phases_s.value) - 1
+            ph = self.phase_of_segment.value
+            if len(ph) != n_seg:
+                raise ValueError(f"phase_of_segment with one phase per segment of phases_s ({n_seg}), found {len(ph)}")
+            if sorted(set(ph)) != list(range(1, max(ph) + 1)):
+                raise ValueError(f"phase_of_segment numbering every phase 1..{max(ph)} at least once, found {ph}")
+        return self
+
+    @property
+    def segment_phases(self) -> tuple[int, ...]:
+        """The phase (1-based) of each segment between ``phases_s`` boundaries."""
+        if self.phase_of_segment is not None:
+            return tuple(self.phase_of_segment.value)
+        return tuple(range(1, len(self.phases_s.value)))
+
+    @property
+    def n_phases(self) -> int:
+        return max(self.segment_phases)
 
     @field_validator("phases_s")
     @classmethod

@@ -143,7 +143,7 @@ def _check_test_results(df: pd.DataFrame, kit: Kit, path: Path) -> None:
         if row["cycle"] not in tw.cycles.value:
             raise KitError(path, f"a cycle test weight {row['test_weight']!r} runs ({', '.join(tw.cycles.value)})",
                            column="cycle", line=ln, found=row["cycle"])
-        n_phases = len(kit.config.cycles[row["cycle"]].phases_s.value) - 1
+        n_phases = kit.config.cycles[row["cycle"]].n_phases
         if not 1 <= row["phase"] <= n_phases:
             raise KitError(path, f"a phase 1..{n_phases} of {row['cycle']} (cycles: in vehicle.yaml)",
                            column="phase", line=ln, found=int(row["phase"]))

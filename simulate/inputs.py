@@ -108,6 +108,9 @@ class VehicleSetup:
         Name -> phase boundaries [s] (first 0, last the cycle's end).
     cycle_files : dict
         Name -> path of a kit's own schedule; absent names use ``derived/cycles``.
+    segment_phases : dict
+        Name -> the phase (1-based) of each segment between boundaries; absent
+        names number the segments 1, 2, ... (``vehicle.yaml`` ``phase_of_segment``).
     """
 
     gear_ratios: tuple[float, ...]
@@ -119,6 +122,7 @@ class VehicleSetup:
     test_weights: Mapping[str, tuple[float, tuple[str, ...]]]
     cycles: Mapping[str, tuple[float, ...]]
     cycle_files: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    segment_phases: Mapping[str, tuple[int, ...]] = dataclasses.field(default_factory=dict)
 
 
 def setup_from_kit(kit) -> VehicleSetup:
@@ -140,6 +144,7 @@ def setup_from_kit(kit) -> VehicleSetup:
         test_weights={name: (float(tw.etw_lb.value), tuple(tw.cycles.value)) for name, tw in cfg.test_weights.items()},
         cycles={name: tuple(float(b) for b in c.phases_s.value) for name, c in cfg.cycles.items()},
         cycle_files=files,
+        segment_phases={name: c.segment_phases for name, c in cfg.cycles.items()},
     )
 
 

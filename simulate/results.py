@@ -64,7 +64,8 @@ class RunResult:
 
 
 def simulate_run(model: Model, sched_dt: float, sched_mps: np.ndarray, phases_s: Sequence[float], *,
-                 test_weight: str = "", cycle: str = "", opts: np.ndarray | None = None) -> RunResult:
+                 test_weight: str = "", cycle: str = "", opts: np.ndarray | None = None,
+                 segment_phases: Sequence[int] | None = None) -> RunResult:
     """Simulate one run and wrap the core's arrays in tables.
 
     Parameters
@@ -79,6 +80,9 @@ def simulate_run(model: Model, sched_dt: float, sched_mps: np.ndarray, phases_s:
         Phase boundaries [s]; the run ends at the last.
     opts : ndarray, optional
         ``simulate.core.default_options(...)``; default: start at rest, brakes on.
+    segment_phases : sequence of int, optional
+        The phase of each segment between boundaries (default 1, 2, ...);
+        segments of one phase are summed (every accumulator is a sum).
     """
     bounds = np.array(phases_s, dtype=np.float64, order="C", copy=True)
     if opts is None:
@@ -93,7 +97,10 @@ def simulate_run(model: Model, sched_dt: float, sched_mps: np.ndarray, phases_s:
             "the engine stalled or the state diverged (engine speed below a quarter of idle or non-finite "
             "energies): check the converter K factor, the idle speed and the max-torque curve in derived/",
         )
-    acc_df = pd.DataFrame(acc, columns=list(core.ACC_NAMES), index=pd.RangeIndex(1, acc.shape[0] + 1, name="phase"))
+    acc_df = pd.DataFrame(acc, columns=list(core.ACC_NAMES))
+    if segment_phases is None:
+        segment_phases = range(1, acc.shape[0] + 1)
+    acc_df = acc_df.groupby(pd.Index(list(segment_phases), name="phase")).sum()
     tr = pd.DataFrame(trace, columns=list(core.TRACE_NAMES))
     tr = tr.loc[tr["time_s"].notna()].reset_index(drop=True)
     return RunResult(test_weight, cycle, tuple(float(b) for b in bounds), acc_df, tr)
@@ -339,7 +346,8 @@ def simulate_vehicle(derived: DerivedInputs, setup: VehicleSetup, params: Simula
                 where = f"traces/{label[6:]}.csv" if label != "schedule" else str(scheds_path.get(cyc, cyc))
                 raise KitError(where, f"a speed trace reaching the last phase boundary of '{cyc}' "
                                f"({bounds[-1]:g} s, vehicle.yaml cycles.{cyc}.phases_s)", found=f"{span:g} s")
-            run = simulate_run(model, sdt, sched, bounds, test_weight=tw, cycle=cyc)
+            run = simulate_run(model, sdt, sched, bounds, test_weight=tw, cycle=cyc,
+                               segment_phases=setup.segment_phases.get(cyc))
             run.target = label
             runs.append(run)
             rows.append(phase_results(run, setup, measured))

@@ -357,6 +357,8 @@ def test_vehicle_yaml_agrees_with_the_parameter_table():
     assert y["accessories"]["alternator_efficiency"]["value"] == P["alternator_efficiency"]
     for cyc, phases in P["cycle_phases_s"].items():
         assert y["cycles"][cyc]["phases_s"]["value"] == phases
+        if cyc in P["cycle_phase_of_segment"]:
+            assert y["cycles"][cyc]["phase_of_segment"]["value"] == P["cycle_phase_of_segment"][cyc]
     # every scalar names its source; nothing reconstructed passes for measured
     for key in ("idle_fuel_g_per_s", "full_load_throttle_pct"):
         assert y["engine"][key]["source"].startswith(("assumed:", "reconstructed:"))

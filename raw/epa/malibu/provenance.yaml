@@ -128,7 +128,8 @@ parameters:
   - {name: "fuel_economy_cycles", value: ["udds", "hwfet", "us06"], unit: "-", origin: "brief", source: "BRIEF: one set of tests at 3625 lb (UDDS, HWFET, US06)", reason: ""}
   - {name: "fuel_meter_ratio", value: 0.9656, unit: "-", origin: "brief", source: "BRIEF fuel meter: the meter read 96.56 % of the bag fuel", reason: ""}
   - {name: "fuel_meter_r2", value: 0.9999, unit: "-", origin: "brief", source: "BRIEF fuel meter: R2 0.9999", reason: ""}
-  - {name: "cycle_phases_s", value: {udds: [0, 505, 1369], hwfet: [0, 765], us06: [0, 130, 600], la92: [0, 300, 1435]}, unit: "s", origin: "brief", source: "BRIEF phase boundaries: UDDS 505 s, US06 130 s, LA92 300 s (ends: the schedules' durations)", reason: ""}
+  - {name: "cycle_phases_s", value: {udds: [0, 505, 1369], hwfet: [0, 765], us06: [0, 130, 495, 600], la92: [0, 300, 1435]}, unit: "s", origin: "brief", source: "BRIEF phase boundaries: UDDS 505 s, US06 130 s, LA92 300 s (ends: the schedules' durations); US06 495 s: its city bag resumes there (EPA ALPHA phase times 235 s / 365 s)", reason: ""}
+  - {name: "cycle_phase_of_segment", value: {us06: [1, 2, 1]}, unit: "-", origin: "assumed", source: "assumed", reason: "interpretation: US06 phase 1 is the city bag (0-130 s and 495-600 s), as EPA's ALPHA and OMEGA files time and measure it; other cycles: segment i is phase i"}
   - {name: "cycle_distances_mi", value: [7.45, 10.26, 8.01, 9.82], unit: "mi", origin: "assumed", source: "assumed", reason: "udds, hwfet, us06, la92 nominal distances (EPA); only scale the bag fuel"}
   - {name: "idle_torque_Nm", value: 0.0, unit: "Nm", origin: "assumed", source: "assumed", reason: "idle fuel stated at zero brake torque, the pipeline's default idle point"}
   - {name: "seed", value: 20150414, unit: "-", origin: "assumed", source: "assumed", reason: "fixed seed: the same code gives the same bytes"}

@@ -56,7 +56,15 @@ accessories:
 cycles:
   udds: {phases_s: {value: [0, 505, 1369], source: "brief: phase boundaries (UDDS phase 1 is its first 505 s)"}}
   hwfet: {phases_s: {value: [0, 765], source: "brief: phase boundaries (HWFET is one phase)"}}
-  us06: {phases_s: {value: [0, 130, 600], source: "brief: phase boundaries (US06 phase 1 is its first 130 s)"}}
+  us06:
+    # US06 is sampled in two bags: phase 1 (the "city" bag) starts the cycle, runs its first 130 s and
+    # resumes for the last 105 s; phase 2 is the highway stretch between. EPA's own ALPHA runs time
+    # EPA_US06_1 / EPA_US06_2 as 235 s / 365 s (shared/data/alpha, ALPHA RSE results file), and the
+    # split 0-130 + 495-600 s / 130-495 s gives 1.772 / 6.236 mi, EPA OMEGA's US06 phase distances.
+    phases_s: {value: [0, 130, 495, 600], source: "brief: US06 phase 1 begins with its first 130 s; the
+      495 s boundary from EPA's ALPHA RSE phase durations (235 s / 365 s) and OMEGA's phase distances"}
+    phase_of_segment: {value: [1, 2, 1], source: "interpretation: phase 1 is the city bag (0-130 s and 495-600 s),
+      phase 2 the highway bag, as EPA's ALPHA and OMEGA files time and measure them"}
   la92: {phases_s: {value: [0, 300, 1435], source: "brief: phase boundaries (LA92 phase 1 is its first 300 s)"}}
 files: {}
 columns: {}
