@@ -47,6 +47,22 @@ BRIEF_VEH = "BRIEF vehicle table"
 # ---------------------------------------------------------------------------
 # THE parameter table (single source of truth for the generator, provenance.yaml and README)
 
+#: The one global calibration of the reconstruction against the BRIEF's 4,000 lb results
+#: (kitgen/calibrate.py: least squares on log(model/measured mpg), equal weight per phase).
+#: "before" are the simulated errors with efficiency_scale = 1 (alphashift, default simulation
+#: parameters, US06 phases as the city and highway bags), "after" those the factor predicts.
+CALIBRATED_EFFICIENCY_SCALE = 0.9889
+CALIBRATION = [
+    {"parameter": "efficiency_scale", "from": 1.0, "to": CALIBRATED_EFFICIENCY_SCALE,
+     "method": "least squares on log(model/measured mpg) over the seven 4,000 lb phases, equal weights "
+               "(python -m kitgen.calibrate reports/malibu/results.csv); fuel of the whole map divided by it",
+     "before_pct": "udds 1 +1.76, udds 2 -0.61, hwfet +1.90, us06 1 -1.74, us06 2 +1.73, la92 1 +3.40, la92 2 +1.52",
+     "predicted_after_pct": "udds 1 +0.63, udds 2 -1.72, hwfet +0.76, us06 1 -2.83, us06 2 +0.60, la92 1 +2.25, "
+                            "la92 2 +0.39",
+     "effect": "peak brake efficiency 36.7 % -> 36.3 % (BRIEF: about 36 to 37 %)"},
+]
+
+
 PARAMETERS: tuple[Param, ...] = (
     # --- vehicle (published) ---
     Param("displacement_L", 2.5, "L", "brief", f"{BRIEF_VEH}: 2.5 L inline-4"),
@@ -113,8 +129,9 @@ PARAMETERS: tuple[Param, ...] = (
     Param("wot_manifold_Pa", 0.97e5, "Pa", "assumed", "assumed", "manifold pressure at wide-open throttle"),
     Param("throttle_shape", 0.5, "-", "assumed", "assumed",
           "at low speed a small throttle opening fills the manifold (the throttle column only)"),
-    Param("efficiency_scale", 1.0, "-", "assumed", "assumed",
-          "global calibration knob 1 (indicated efficiency); 1 = as reconstructed; the simulator issue may calibrate it"),
+    Param("efficiency_scale", CALIBRATED_EFFICIENCY_SCALE, "-", "assumed", "calibrated",
+          "global calibration knob 1 (indicated efficiency), the one parameter calibrated against the BRIEF's "
+          "4,000 lb results (see calibration: in provenance.yaml); 1 = as first reconstructed"),
     Param("friction_scale", 1.0, "-", "assumed", "assumed",
           "global calibration knob 2 (friction MEP); 1 = as reconstructed; the simulator issue may calibrate it"),
     # --- engine dyno test plan ---
@@ -895,7 +912,10 @@ def render_provenance(p=P) -> str:
     lines.append("parameters:")
     for row in PARAMETERS:
         lines.append("  - " + yaml_row(row))
-    lines.append("calibration: []")
+    lines.append("calibration:")
+    for c in CALIBRATION:
+        lines.append("  - {" + ", ".join(f"{k}: {yaml_scalar_str(v) if isinstance(v, str) else v}"
+                                         for k, v in c.items()) + "}")
     return "\n".join(lines) + "\n"
 
 

@@ -80,8 +80,10 @@ enriched at high speed and full load. Its key numbers:
 
 **Calibration knobs.** Two global parameters, `efficiency_scale` (multiplies the indicated
 efficiency) and `friction_scale` (multiplies FMEP), are the only ones a later calibration
-against the 4,000 lb results may change (the simulator issue documents it; `provenance.yaml`
-records it under `calibration:`). Both are 1 here.
+against the 4,000 lb results may change. One is used: `efficiency_scale` = 0.9889, the
+least-squares factor over the seven 4,000 lb phases (`python -m kitgen.calibrate`, recorded with
+the errors before and after under `calibration:` in `provenance.yaml`); `friction_scale` stays 1.
+Nothing is tuned per phase or per cycle.
 
 ## The reconstructed driveline and vehicle
 

@@ -77,13 +77,17 @@ def test_kit_passes_validation():
 
 
 def test_engine_truth_meets_brief_ratings_and_efficiency():
-    """BRIEF: 259 Nm (within 1 %), 147 kW (within 2 %), peak brake efficiency 36-37 %,
-    min BSFC about 235-240 g/kWh on the map fuel (41.047 MJ/kg)."""
+    """BRIEF: 259 Nm (within 1 %), 147 kW (within 2 %), peak brake efficiency 36-37 %.
+
+    The BRIEF's BSFC range (about 235-240 g/kWh) comes from EPA runs whose efficiency and BSFC
+    imply an LHV of about 41.7 MJ/kg (shared/data/PROVENANCE.md); on this map's 41.047 MJ/kg
+    the same 36-37 % is 3600 / (eff x LHV) = 237.0-243.6 g/kWh, which is what is checked."""
     s = malibu.summary()
     assert abs(s["max_torque_Nm"] / 259.0 - 1) < 0.01
     assert abs(s["max_power_W"] / 147e3 - 1) < 0.02
     assert 0.36 <= s["peak_brake_efficiency"] <= 0.37
-    assert 235.0 <= s["min_bsfc_g_per_kWh"] <= 241.0
+    assert 3600 / (0.37 * 41.047) <= s["min_bsfc_g_per_kWh"] <= 3600 / (0.36 * 41.047)
+    assert s["min_bsfc_g_per_kWh"] == pytest.approx(3600 / (s["peak_brake_efficiency"] * 41.047), rel=1e-9)
     # the assumed peak speeds (BRIEF: this engine family peaks near 4400 and 6300 rpm)
     assert abs(s["max_torque_speed_rpm"] - 4400) <= 10
     assert abs(s["max_power_speed_rpm"] - 6300) <= 10
@@ -122,7 +126,8 @@ def test_calibration_knobs_act_as_documented():
     e1 = malibu.engine_parameters({**base, "efficiency_scale": 1.05})
     e2 = malibu.engine_parameters({**base, "friction_scale": 1.2})
     f0 = em.fuel_rate_g_per_s(e0, 2000.0, 100.0)
-    assert em.fuel_rate_g_per_s(e1, 2000.0, 100.0) == pytest.approx(f0 / 1.05, rel=1e-12)
+    ratio = 1.05 / base["efficiency_scale"]  # from the kit's (calibrated) value to 1.05
+    assert em.fuel_rate_g_per_s(e1, 2000.0, 100.0) == pytest.approx(f0 / ratio, rel=1e-12)
     assert em.motoring_torque_Nm(e2, 2000.0) < em.motoring_torque_Nm(e0, 2000.0)
 
 
@@ -383,7 +388,22 @@ def test_provenance_lists_every_file_and_the_parameter_table():
     for r in rows:
         assert r["origin"] in ("brief", "assumed")
         assert r["reason"] if r["origin"] == "assumed" else r["source"].startswith("BRIEF")
-    assert prov["calibration"] == []
+    # the one calibration the simulator issue allows: a global engine parameter, recorded
+    assert [c["parameter"] for c in prov["calibration"]] == ["efficiency_scale"]
+    assert prov["calibration"][0]["to"] == malibu.params()["efficiency_scale"]
+
+
+def test_recorded_calibration_is_the_least_squares_factor():
+    """The recorded factor is least_squares_scale of the recorded 'before' errors (to its 4 decimals)."""
+    from kitgen.calibrate import least_squares_scale
+
+    c = malibu.CALIBRATION[0]
+    before = [float(x.split()[-1]) for x in c["before_pct"].split(",")]
+    k = least_squares_scale([1 + e / 100 for e in before], [1.0] * len(before))
+    assert c["to"] == pytest.approx(k, abs=5e-5)
+    # 'after' is what that factor predicts (mpg scales exactly with efficiency_scale)
+    after = [float(x.split()[-1]) for x in c["predicted_after_pct"].split(",")]
+    np.testing.assert_allclose(after, [100 * ((1 + e / 100) * c["to"] - 1) for e in before], atol=0.02)
 
 
 def test_readme_shows_every_parameter():

@@ -6,6 +6,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(workflow.basedir).resolve()))
 
 from pipeline.kit import STANDARD_CYCLES, load_kit, vehicles as _kit_vehicles  # noqa: E402
+from snakemake.exceptions import WorkflowError  # noqa: E402
 
 VEHICLES = _kit_vehicles(".")
 
@@ -20,17 +21,44 @@ wildcard_constraints:
     test_weight="[A-Za-z0-9_]+",
 
 
-# The whole-kit check runs before anything else; rules take it as ancient() so that a change to one
-# raw file reruns only the rules that read that file (each lists its own raw files as inputs).
+# Every kit is validated when the DAG is built, before any job runs: an invalid kit stops the
+# workflow with every problem listed and nothing written. (A kit_check job that every rule depends
+# on would rerun everything after any raw-file edit; this way a change to one raw file reruns only
+# the rules that read it.) The kit_check rule still writes the record of the kit's file hashes.
 KIT_CHECK_FILE = "derived/{vehicle}/kit_check.json"
-KIT_CHECK = ancient(KIT_CHECK_FILE)
+_VALID_KITS = {}
+
+
+def validated_kit(vehicle):
+    """The loaded kit, once it passes the whole contract (cached for this invocation)."""
+    if vehicle not in _VALID_KITS:
+        from pipeline.readers import validate
+
+        kit = load_kit(vehicle)
+        problems = validate(kit)
+        if problems:
+            raise WorkflowError(f"kit '{vehicle}' breaks the kit contract ({len(problems)} problem(s)); "
+                                "nothing was run:\n" + "\n".join(str(p) for p in problems))
+        _VALID_KITS[vehicle] = kit
+    return _VALID_KITS[vehicle]
+
+
+def kit_valid(vehicle):
+    """No file, but the vehicle's kit must validate first."""
+    validated_kit(vehicle)
+    return []
+
+
+def KIT_CHECK(wildcards):
+    """Input function: no file, but the kit of the rule's vehicle must validate first."""
+    return kit_valid(wildcards.vehicle)
 
 
 def kit_file(kind):
     """Input function: the path of one kit file of the ``vehicle`` wildcard."""
 
     def _path(wildcards):
-        return str(load_kit(wildcards.vehicle).path(kind))
+        return str(validated_kit(wildcards.vehicle).path(kind))
 
     return _path
 

@@ -30,7 +30,7 @@ for _v in VEHICLES:
         name:
             f"simulate_{_v}"
         input:
-            kit_check=ancient(f"derived/{_v}/kit_check.json"),
+            kit_check=lambda w, v=_v: kit_valid(v),
             vehicle_yaml=_yaml,
             engine=f"derived/{_v}/engine.nc",
             transmission=f"derived/{_v}/transmission.nc",

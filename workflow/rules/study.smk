@@ -20,10 +20,9 @@ def study_batches(wildcards):
 def study_inputs(wildcards):
     settings, _ = _study(wildcards.study)
     v = settings["vehicle"]
-    kit = load_kit(v)
+    kit = validated_kit(v)
     cycles = settings["cycles"] or kit_cycles(v)
     return {
-        "kit_check": ancient(f"derived/{v}/kit_check.json"),
         "vehicle_yaml": str(kit.path("vehicle")),
         "engine": f"derived/{v}/engine.nc",
         "transmission": f"derived/{v}/transmission.nc",

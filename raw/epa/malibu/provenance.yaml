@@ -56,7 +56,7 @@ parameters:
   - {name: "closed_throttle_manifold_Pa", value: 30000.0, unit: "Pa", origin: "assumed", source: "assumed", reason: "manifold pressure at closed throttle: gives motoring torque of about -32 Nm at 2000 rpm"}
   - {name: "wot_manifold_Pa", value: 97000.0, unit: "Pa", origin: "assumed", source: "assumed", reason: "manifold pressure at wide-open throttle"}
   - {name: "throttle_shape", value: 0.5, unit: "-", origin: "assumed", source: "assumed", reason: "at low speed a small throttle opening fills the manifold (the throttle column only)"}
-  - {name: "efficiency_scale", value: 1.0, unit: "-", origin: "assumed", source: "assumed", reason: "global calibration knob 1 (indicated efficiency); 1 = as reconstructed; the simulator issue may calibrate it"}
+  - {name: "efficiency_scale", value: 0.9889, unit: "-", origin: "assumed", source: "calibrated", reason: "global calibration knob 1 (indicated efficiency), the one parameter calibrated against the BRIEF's 4,000 lb results (see calibration: in provenance.yaml); 1 = as first reconstructed"}
   - {name: "friction_scale", value: 1.0, unit: "-", origin: "assumed", source: "assumed", reason: "global calibration knob 2 (friction MEP); 1 = as reconstructed; the simulator issue may calibrate it"}
   - {name: "map_speeds_rpm", value: [1000, 1250, 1500, 1750, 2000, 2250, 2500, 2750, 3000, 3500, 4000, 4500, 5000, 5500, 6000, 6500], unit: "rpm", origin: "assumed", source: "assumed", reason: "BRIEF: denser from 1000 to 3000 rpm, none below 1000 rpm; 250 rpm steps there, 500 rpm above"}
   - {name: "map_torque_step_low_Nm", value: 20.0, unit: "Nm", origin: "assumed", source: "assumed", reason: "load step up to 3000 rpm (denser)"}
@@ -159,4 +159,5 @@ parameters:
   - {name: "noise_current_A", value: 0.8, unit: "A", origin: "assumed", source: "assumed", reason: "current clamp and load switching"}
   - {name: "noise_fuel_meter_rel", value: 0.0012, unit: "-", origin: "assumed", source: "assumed", reason: "test-to-test scatter of meter against bag (gives R2 above 0.9999)"}
   - {name: "noise_bag_fuel_rel", value: 0.01, unit: "-", origin: "assumed", source: "assumed", reason: "test-to-test spread of the bag fuel"}
-calibration: []
+calibration:
+  - {parameter: "efficiency_scale", from: 1.0, to: 0.9889, method: "least squares on log(model/measured mpg) over the seven 4,000 lb phases, equal weights (python -m kitgen.calibrate reports/malibu/results.csv); fuel of the whole map divided by it", before_pct: "udds 1 +1.76, udds 2 -0.61, hwfet +1.90, us06 1 -1.74, us06 2 +1.73, la92 1 +3.40, la92 2 +1.52", predicted_after_pct: "udds 1 +0.63, udds 2 -1.72, hwfet +0.76, us06 1 -2.83, us06 2 +0.60, la92 1 +2.25, la92 2 +0.39", effect: "peak brake efficiency 36.7 % -> 36.3 % (BRIEF: about 36 to 37 %)"}

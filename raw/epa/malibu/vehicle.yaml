@@ -7,10 +7,10 @@ description: mid-size sedan, 2.5 L GDI I4 (GM Ecotec LCV), GM 6T40 6-speed autom
 engine:
   displacement_L: {value: 2.5, source: "brief: vehicle table (2.5 L inline-4, direct injection)"}
   idle_speed_rpm: {value: 650, source: "brief: vehicle table (idle speed about 650 rpm)"}
-  idle_fuel_g_per_s: {value: 0.1084, fuel: vehicle, instrument: fuel_meter,
-                      source: "reconstructed: kitgen engine model at 650 rpm and 0 Nm brake torque (map fuel, bag
-                        basis), as the fuel meter would read it (x 0.9656) in vehicle fuel (x 41.047/43.012);
-                        the study's in-car figure is not published"}
+  idle_fuel_g_per_s: {value: 0.1096, fuel: vehicle, instrument: fuel_meter,
+                      source: "reconstructed: kitgen engine model (calibrated efficiency_scale 0.9889) at 650 rpm
+                        and 0 Nm brake torque (map fuel, bag basis), as the fuel meter would read it (x 0.9656) in
+                        vehicle fuel (x 41.047/43.012); the study's in-car figure is not published"}
   full_load_throttle_pct: {value: 99, source: "assumed: the car's own full-load throttle; the BRIEF gives no
                              number, only that some stand full-load points had less (see wot_dyno.csv)"}
   map_fuel: {value: map, source: "brief: fuels table (the engine map used 87 AKI E10)"}
