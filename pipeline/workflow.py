@@ -1,20 +1,41 @@
-"""Glue for Snakemake scripts: logging and clean failure messages.
+"""Glue for Snakemake scripts: logging, clean failure messages, no partial outputs.
 
 Every script ends in ``run(snakemake, main)``: the log goes to the rule's
 ``log:`` file, and a :class:`~pipeline.errors.KitError` or
 :class:`~pipeline.errors.PipelineError` stops the job with its one-line
 message (no traceback into numpy), so the user sees which file, column and
-line to fix. Outputs are written atomically, so a failed job leaves none.
+line to fix.
+
+Each file is written atomically (:mod:`pipeline.provenance`), and a job that
+fails or is interrupted (Ctrl-C, SIGTERM from a scheduler) removes every
+output it had already written, so a derived file never stands without its
+provenance record and a rerun starts clean.
 """
 
 from __future__ import annotations
 
 import logging
+import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
 from pipeline.errors import KitError, PipelineError
+
+
+class Interrupted(BaseException):
+    """SIGTERM, turned into an exception so the job can clean up."""
+
+
+def _on_sigterm(signum, frame):
+    raise Interrupted(f"signal {signum}")
+
+
+def _remove_outputs(smk) -> None:
+    for f in smk.output:
+        p = Path(f)
+        if p.is_file() or p.is_symlink():
+            p.unlink()
 
 
 def run(smk, main: Callable[[object], None]) -> None:
@@ -26,8 +47,13 @@ def run(smk, main: Callable[[object], None]) -> None:
         handlers.append(logging.FileHandler(log_path, mode="w", encoding="utf-8"))
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s", handlers=handlers,
                         force=True)
+    signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         main(smk)
     except (KitError, PipelineError) as e:
+        _remove_outputs(smk)
         logging.getLogger(smk.rule).error("%s", e)
         sys.exit(1)
+    except BaseException:
+        _remove_outputs(smk)
+        raise
