@@ -6,21 +6,24 @@ from pipeline.accessories import accessory_part
 from pipeline.kit import load_kit
 from pipeline.provenance import write_json, write_provenance
 from pipeline.readers import read
+from pipeline.workflow import run
 
-sm = snakemake  # noqa: F821 - injected by Snakemake
-logging.basicConfig(filename=sm.log[0], level=logging.INFO, format="%(levelname)s %(message)s", force=True)
 
-kit = load_kit(sm.wildcards.vehicle)
-acc = kit.config.accessories
-df, meta = read(kit, "accessory_load")
-part, per_test = accessory_part(df, acc.electrical_load_from.value, acc.alternator_efficiency.value,
-                                acc.mechanical_W.value, file=meta["file"])
-for p in per_test:
-    logging.info("test %s: %.0f s, mean %.1f W", p["test_id"], p["duration_s"], p["mean_W"])
-logging.info("accessories: %s", part["accessories"])
-write_json(sm.output.part, part)
-write_provenance(sm.output.part, rule=sm.rule, function="pipeline.accessories.accessory_part",
-                 inputs={"accessory_load": meta["file"], "vehicle": str(kit.yaml_path)},
-                 params={"electrical_load_from": acc.electrical_load_from.value, "per_test": per_test},
-                 sources={k: getattr(acc, k).source for k in ("alternator_efficiency", "mechanical_W",
-                                                              "electrical_load_from")})
+def main(sm):
+    kit = load_kit(sm.wildcards.vehicle)
+    acc = kit.config.accessories
+    df, meta = read(kit, "accessory_load")
+    part, per_test = accessory_part(df, acc.electrical_load_from.value, acc.alternator_efficiency.value,
+                                    acc.mechanical_W.value, file=meta["file"])
+    for p in per_test:
+        logging.info("test %s: %.0f s, mean %.1f W", p["test_id"], p["duration_s"], p["mean_W"])
+    logging.info("accessories: %s", part["accessories"])
+    write_json(sm.output.part, part)
+    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.accessories.accessory_part",
+                     inputs={"accessory_load": meta["file"], "vehicle": str(kit.yaml_path)},
+                     params={"electrical_load_from": acc.electrical_load_from.value, "per_test": per_test},
+                     sources={k: getattr(acc, k).source for k in ("alternator_efficiency", "mechanical_W",
+                                                                  "electrical_load_from")})
+
+
+run(snakemake, main)  # noqa: F821

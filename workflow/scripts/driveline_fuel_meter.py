@@ -6,16 +6,19 @@ from pipeline.fuel_meter import fuel_meter_part
 from pipeline.kit import load_kit
 from pipeline.provenance import write_json, write_provenance
 from pipeline.readers import read
+from pipeline.workflow import run
 
-sm = snakemake  # noqa: F821 - injected by Snakemake
-logging.basicConfig(filename=sm.log[0], level=logging.INFO, format="%(levelname)s %(message)s", force=True)
 
-kit = load_kit(sm.wildcards.vehicle)
-df, meta = read(kit, "fuel_meter")
-part = fuel_meter_part(df, file=meta["file"])
-logging.info("fuel meter / bag = %.5f (R² %.6f) over %d tests", part["fuel_meter_ratio"], part["fuel_meter_r2"],
-             len(df))
-write_json(sm.output.part, part)
-write_provenance(sm.output.part, rule=sm.rule, function="pipeline.fuel_meter.fuel_meter_ratio",
-                 inputs={"fuel_meter": meta["file"], "vehicle": str(kit.yaml_path)},
-                 params={"n_tests": len(df)})
+def main(sm):
+    kit = load_kit(sm.wildcards.vehicle)
+    df, meta = read(kit, "fuel_meter")
+    part = fuel_meter_part(df, file=meta["file"])
+    logging.info("fuel meter / bag = %.5f (R² %.6f) over %d tests", part["fuel_meter_ratio"], part["fuel_meter_r2"],
+                 len(df))
+    write_json(sm.output.part, part)
+    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.fuel_meter.fuel_meter_ratio",
+                     inputs={"fuel_meter": meta["file"], "vehicle": str(kit.yaml_path)},
+                     params={"n_tests": len(df)})
+
+
+run(snakemake, main)  # noqa: F821
