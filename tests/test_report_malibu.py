@@ -1,0 +1,65 @@
+"""The product's main output: reports/malibu.html built by the real workflow from a copy of the
+project, then opened in headless Chromium (Debian's chromium, driven by playwright)."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+ARTIFACTS = ROOT / "test-artifacts"
+pytestmark = [pytest.mark.slow, pytest.mark.browser]
+
+
+@pytest.fixture(scope="module")
+def malibu_report(tmp_path_factory, cycles_mirror):
+    work = tmp_path_factory.mktemp("malibu_project")
+    for item in ("Snakefile", "workflow", "config", "profiles", "pipeline", "simulate", "reporting"):
+        src = ROOT / item
+        (shutil.copytree if src.is_dir() else shutil.copy2)(src, work / item)
+    for lab in ("fev", "epa"):
+        shutil.copytree(ROOT / "raw" / lab / "malibu", work / "raw" / lab / "malibu")
+    exe = Path(sys.executable).with_name("snakemake")
+    r = subprocess.run([str(exe), "--cores", "2", "reports/malibu.html", "--config", f"cycles_mirror={cycles_mirror}"],
+                       cwd=work, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-4000:]
+    return work / "reports" / "malibu.html"
+
+
+def test_malibu_report_is_self_contained_and_small(malibu_report):
+    html = malibu_report.read_text(encoding="utf-8")
+    assert malibu_report.stat().st_size < 5 * 2**20  # aim of the issue: under 5 MB
+    assert not re.search(r'(src|href)="(https?:)?//', html)
+    # every phase of the kit at both weights: 7 phases x 2 test weights
+    assert html.count('class="phase-row"') == 14
+    assert "Reconstructed data" in html and "calibration" in html.lower()
+
+
+def test_malibu_report_renders_in_chromium(malibu_report):
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        pytest.skip("Debian's chromium is not installed (.ci/run installs it)")
+    sync_api = pytest.importorskip("playwright.sync_api")
+    ARTIFACTS.mkdir(exist_ok=True)
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1280, "height": 1000})
+        errors = []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.on("request", lambda r: errors.append(f"external request {r.url}")
+                if not r.url.startswith(("file:", "data:")) else None)
+        page.goto(malibu_report.as_uri())
+        page.wait_for_load_state("load")
+        assert page.locator("tr.phase-row").count() == 14
+        decoded = page.evaluate("Array.from(document.images).map(i => i.complete && i.naturalWidth > 0)")
+        assert len(decoded) > 20 and all(decoded)
+        assert page.get_attribute("body", "data-images-ok") == "true"
+        page.screenshot(path=str(ARTIFACTS / "report_malibu.png"))
+        browser.close()
+    assert errors == []
