@@ -9,7 +9,7 @@ VEHICLE ?= malibu
 CYCLES_MIRROR ?= $(if $(wildcard ../shared/data/cycles/udds.csv),../shared/data/cycles,)
 SNAKE_CONFIG := $(if $(CYCLES_MIRROR),--config cycles_mirror=$(CYCLES_MIRROR),)
 
-.PHONY: report test check bench clean
+.PHONY: report test check bench bench-sweep bench-pipeline clean
 
 $(BIN)/.installed: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,6 +28,13 @@ check: $(BIN)/.installed
 
 bench: $(BIN)/.installed
 	$(BIN)/python -m simulate bench $(VEHICLE)
+
+bench-sweep: $(BIN)/.installed
+	rm -rf reports/studies/bench1000
+	time $(BIN)/snakemake --cores 2 reports/studies/bench1000/summary.html $(SNAKE_CONFIG)
+
+bench-pipeline:
+	bash bench/pipeline.sh $(CYCLES_MIRROR)
 
 clean:
 	rm -rf derived reports/$(VEHICLE).html reports/$(VEHICLE) logs .snakemake
