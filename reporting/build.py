@@ -20,6 +20,7 @@ import pandas as pd
 import yaml
 
 from reporting import figures as F
+from simulate.results import SINK_TERMS
 
 TEMPLATES = Path(__file__).with_name("templates")
 ROOT = Path(__file__).resolve().parent.parent
@@ -226,13 +227,12 @@ def build_report(
 
     cols, arows, energy = audit_tables(audit)
     closure = audit["energy_conservation_pct"].to_numpy(float) if "energy_conservation_pct" in audit else np.array([])
-    label = audit.apply(lambda r: f"{r.get('test_weight', '')} {r.get('cycle', '')} ph{r.get('phase', '')}", axis=1)
-    sink_cols = [c for c in energy if not c.startswith(("fuel", "brake_engine", "engine_brake", "engine_loss",
-                                                        "source", "total"))]
     bar = None
-    if len(audit) and sink_cols:
-        bar = F.png_data_uri(F.energy_bar(audit.assign(label=label), sink_cols))
-
+    whole = audit[audit["phase"].astype(str) == "all"] if "phase" in audit else audit.iloc[0:0]
+    sink_cols = [c for c in SINK_TERMS if c in whole]
+    if len(whole) and sink_cols:
+        lab = [f"{r.test_weight} {r.cycle}" for r in whole.itertuples()]
+        bar = F.png_data_uri(F.energy_bar(whole.assign(label=lab), sink_cols, source="engine_positive_work_J"))
     kp = kit_provenance(kit_provenance_yaml)
     reconstructed = {f: {"status": (v or {}).get("status", "not stated"), **(v or {})}
                      for f, v in kp["files"].items() if (v or {}).get("status") != "measured"}

@@ -149,19 +149,36 @@ def fuel_histograms(ds, title: str):
     return fig
 
 
-def energy_bar(table: pd.DataFrame, sinks: list[str], title: str = "Where the brake energy goes"):
-    """Stacked bar of energy sinks per run [MJ]."""
-    fig, ax = plt.subplots(figsize=(9.5, 0.45 * len(table) + 1.6))
-    left = np.zeros(len(table))
-    cmap = plt.get_cmap("tab20")
+def energy_bar(table: pd.DataFrame, sinks: list[str], source: str | None = None,
+               title: str = "Where the engine's brake work goes, per run"):
+    """Stacked bar of the energy sinks per run [MJ], with the source marked.
+
+    Parameters
+    ----------
+    table : DataFrame
+        One row per run: ``label``, the sink columns [J] and optionally ``source`` [J].
+    sinks : list of str
+        Sink columns, stacked in this order.
+    source : str, optional
+        Column of the source the sinks must add up to (drawn as a black tick).
+    """
+    fig, ax = plt.subplots(figsize=(9.5, 0.42 * len(table) + 1.8))
     y = np.arange(len(table))[::-1]
+    cmap = plt.get_cmap("tab20")
+    pos_left = np.zeros(len(table))
+    neg_left = np.zeros(len(table))
     for i, s in enumerate(sinks):
-        vals = table[s].to_numpy(dtype=float) / 1e6
+        vals = np.nan_to_num(table[s].to_numpy(dtype=float) / 1e6)
+        left = np.where(vals >= 0, pos_left, neg_left)
         ax.barh(y, vals, left=left, color=cmap(i % 20), label=s.removesuffix("_J").replace("_", " "))
-        left = left + np.where(np.isfinite(vals), vals, 0.0)
+        pos_left = pos_left + np.where(vals >= 0, vals, 0.0)
+        neg_left = neg_left + np.where(vals < 0, vals, 0.0)
+    if source is not None and source in table:
+        ax.scatter(table[source].to_numpy(float) / 1e6, y, marker="|", s=400, color="k", zorder=4,
+                   label=source.removesuffix("_J").replace("_", " ") + " (source)")
+    ax.axvline(0, color="k", lw=0.6)
     ax.set_yticks(y, table["label"])
     ax.set_xlabel("energy [MJ]")
     ax.set_title(title, fontsize=9)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12 - 0.02 * (12 / max(len(table), 1))),
-              ncol=4, fontsize=7)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
     return fig

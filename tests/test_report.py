@@ -31,10 +31,10 @@ def stage_outputs(tmp: Path) -> dict:
     ], columns=["test_weight", "cycle", "phase", "distance_mi", "fuel_g", "fuel_gal", "mpg", "co2_g_per_mi",
                 "mpg_min", "mpg_avg", "mpg_max", "error_pct", "pct_time_off_trace_2mph", "upshifts", "downshifts"])
     results.to_csv(tmp / "results.csv", index=False)
-    audit = pd.DataFrame({"test_weight": ["heavy", "heavy"], "cycle": ["udds", "udds"], "phase": [1, 2],
-                          "fuel_J": [1.7e7, 2.0e7], "engine_brake_J": [4.0e6, 5.0e6], "road_load_A_J": [1e6, 1.2e6],
-                          "brakes_J": [2e6, 2.5e6], "accessory_J": [1e6, 1.3e6],
-                          "energy_conservation_pct": [100.0001, 99.9999]})
+    audit = pd.DataFrame({"test_weight": ["heavy"] * 3, "cycle": ["udds"] * 3, "phase": ["1", "2", "all"],
+                          "fuel_energy_J": [1.7e7, 2.0e7, 3.7e7], "engine_positive_work_J": [4.0e6, 5.0e6, 9.0e6],
+                          "road_load_A_J": [1e6, 1.2e6, 2.2e6], "brake_J": [2e6, 2.5e6, 4.5e6],
+                          "accessory_J": [1e6, 1.3e6, 2.3e6], "energy_conservation_pct": [100.0001, 99.9999, 100.0]})
     audit.to_csv(tmp / "audit.csv", index=False)
     pd.DataFrame({"test_weight": ["heavy"], "zero_to_sixty_s": [9.1]}).to_csv(tmp / "performance.csv", index=False)
     t = np.arange(0, 100, 0.1)
@@ -86,6 +86,7 @@ def test_report_has_every_section_and_row(report_html):
     assert "1 of 2" in html  # 0.39 % is within ±3 %, 5.58 % is not
     assert "not measured (prediction)" in html
     assert "derated: throttle 91 %" in html  # the dropped point reaches the audit trail
+    assert 'alt="energy audit"' in html  # the stacked bar of sinks
     assert "Reconstructed data" in html and "engine_map.csv: reconstructed" in html
     assert "modelled, not measured" in html
 

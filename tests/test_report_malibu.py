@@ -63,3 +63,17 @@ def test_malibu_report_renders_in_chromium(malibu_report):
         page.screenshot(path=str(ARTIFACTS / "report_malibu.png"))
         browser.close()
     assert errors == []
+
+
+def test_malibu_4000_lb_phases_within_3_pct_and_audit_closes(malibu_report):
+    """Issue acceptance: every 4,000 lb phase within ±3 % of the BRIEF's average (after the one
+    documented global calibration, kitgen/malibu.py CALIBRATION); every run closes to 0.01 %."""
+    import pandas as pd
+
+    folder = malibu_report.parent / "malibu"
+    r = pd.read_csv(folder / "results.csv")
+    em = r[r["test_weight"] == "emissions"]
+    assert len(em) == 7 and em["mpg_avg"].notna().all()
+    assert (em["error_pct"].abs() <= 3.0).all(), em[["cycle", "phase", "error_pct"]]
+    a = pd.read_csv(folder / "audit.csv")
+    assert ((a["energy_conservation_pct"] - 100).abs() <= 0.01).all()
