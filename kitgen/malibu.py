@@ -558,9 +558,20 @@ def gen_wot_dyno(p=P) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def gen_trans_efficiency(p=P) -> pd.DataFrame:
-    """Transmission stand points, clutch locked, within the stand's limits."""
-    rng = _rng("trans_efficiency")
+def gen_trans_efficiency(p=P, *, efficiency=None, spin=None, rng=None) -> pd.DataFrame:
+    """Transmission stand points, clutch locked, within the stand's limits.
+
+    ``efficiency(p, gear, oil_temp_C)`` and ``spin(p, gear, oil_temp_C, line_pressure_bar,
+    input_speed_rpm)`` are the truth (default: this kit's), ``rng`` the noise stream, so another
+    kit's generator can run the same stand with its own transmission.
+
+    Notes
+    -----
+    .. math:: T_{out} = (T_{in} - T_{spin})\\,\\eta_g\\, i_g i_{fd}
+    """
+    efficiency = efficiency or trans_efficiency_truth
+    spin = spin or trans_spin_loss_truth
+    rng = rng if rng is not None else _rng("trans_efficiency")
     rows = []
     for gear in range(1, len(p["gear_ratios"]) + 1):
         overall = float(_overall(p, gear))
@@ -568,9 +579,9 @@ def gen_trans_efficiency(p=P) -> pd.DataFrame:
             for press in p["line_pressures_bar"]:
                 for n_in in p["trans_input_speeds_rpm"]:
                     for t_in in p["trans_input_torques_Nm"]:
-                        eta = float(trans_efficiency_truth(p, gear, temp))
-                        spin = float(trans_spin_loss_truth(p, gear, temp, press, n_in))
-                        t_out = float(dm.output_torque_Nm(t_in, spin, eta, overall))
+                        eta = float(efficiency(p, gear, temp))
+                        t_spin = float(spin(p, gear, temp, press, n_in))
+                        t_out = float(dm.output_torque_Nm(t_in, t_spin, eta, overall))
                         n_out = n_in / overall
                         if (t_out > p["stand_max_output_torque_Nm"]
                                 or t_in * n_in * math.pi / 30.0 > p["stand_max_input_power_W"]
@@ -588,16 +599,18 @@ def gen_trans_efficiency(p=P) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def gen_trans_spin_loss(p=P) -> pd.DataFrame:
-    """Spin losses, no output load, each gear to its top speed."""
-    rng = _rng("trans_spin_loss")
+def gen_trans_spin_loss(p=P, *, spin=None, rng=None) -> pd.DataFrame:
+    """Spin losses, no output load, each gear to its top speed (``spin`` and ``rng`` as in
+    :func:`gen_trans_efficiency`)."""
+    spin = spin or trans_spin_loss_truth
+    rng = rng if rng is not None else _rng("trans_spin_loss")
     rows = []
     for gear in range(1, len(p["gear_ratios"]) + 1):
         speeds = np.arange(500.0, p["spin_max_input_speed_rpm"][gear - 1] + 1.0, p["spin_speed_step_rpm"])
         for temp in p["oil_temps_C"]:
             for press in p["line_pressures_bar"]:
                 for n_in in speeds:
-                    loss = float(trans_spin_loss_truth(p, gear, temp, press, n_in))
+                    loss = float(spin(p, gear, temp, press, n_in))
                     loss = loss * (1.0 + p["noise_spin_loss_rel"] * rng.standard_normal()) \
                         + p["noise_spin_loss_Nm"] * rng.standard_normal()
                     rows.append({"gear": gear, "oil_temp_C": temp, "line_pressure_bar": press,

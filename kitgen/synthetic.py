@@ -463,56 +463,18 @@ def gen_wot_dyno(p=P) -> pd.DataFrame:
 
 
 def gen_trans_efficiency(p=P) -> pd.DataFrame:
-    """Transmission stand points, clutch locked, within the stand's limits.
-
-    Notes
-    -----
-    .. math:: T_{out} = (T_{in} - T_{spin})\\,\\eta_g\\, i_g i_{fd}
-    """
-    rng = _rng("trans_efficiency")
-    rows = []
-    for gear in range(1, len(p["gear_ratios"]) + 1):
-        overall = float(_overall(p, gear))
-        for temp in p["oil_temps_C"]:
-            for press in p["line_pressures_bar"]:
-                for n_in in p["trans_input_speeds_rpm"]:
-                    for t_in in p["trans_input_torques_Nm"]:
-                        eta = float(gear_efficiency_truth(gear, temp, p))
-                        spin = float(spin_loss_truth_Nm(gear, temp, press, n_in, p))
-                        t_out = float(dm.output_torque_Nm(t_in, spin, eta, overall))
-                        n_out = n_in / overall
-                        if (t_out > p["stand_max_output_torque_Nm"]
-                                or t_in * n_in * math.pi / 30.0 > p["stand_max_input_power_W"]
-                                or n_out > p["stand_max_output_speed_rpm"]
-                                or n_in > p["trans_max_input_speed_rpm"][gear - 1]
-                                or rng.random() < p["stand_aborted_fraction"]):
-                            continue
-                        rows.append({
-                            "gear": gear, "oil_temp_C": temp, "line_pressure_bar": press,
-                            "input_speed_rpm": n_in + p["noise_stand_speed_rpm"] * rng.standard_normal(),
-                            "input_torque_Nm": t_in + p["noise_trans_torque_Nm"] * rng.standard_normal(),
-                            "output_speed_rpm": n_out + p["noise_stand_speed_rpm"] / overall * rng.standard_normal(),
-                            "output_torque_Nm": t_out * (1.0 + p["noise_trans_output_rel"] * rng.standard_normal())
-                            + p["noise_trans_output_Nm"] * rng.standard_normal()})
-    return pd.DataFrame(rows)
+    """Transmission stand points: the Malibu's stand plan and limits run on this kit's gearbox."""
+    return mb.gen_trans_efficiency(
+        p, efficiency=lambda p, gear, temp: gear_efficiency_truth(gear, temp, p),
+        spin=lambda p, gear, temp, press, n_in: spin_loss_truth_Nm(gear, temp, press, n_in, p),
+        rng=_rng("trans_efficiency"))
 
 
 def gen_trans_spin_loss(p=P) -> pd.DataFrame:
-    """Spin losses, no output load, each gear to its top speed."""
-    rng = _rng("trans_spin_loss")
-    rows = []
-    for gear in range(1, len(p["gear_ratios"]) + 1):
-        speeds = np.arange(500.0, p["spin_max_input_speed_rpm"][gear - 1] + 1.0, p["spin_speed_step_rpm"])
-        for temp in p["oil_temps_C"]:
-            for press in p["line_pressures_bar"]:
-                for n_in in speeds:
-                    loss = float(spin_loss_truth_Nm(gear, temp, press, n_in, p))
-                    loss = loss * (1.0 + p["noise_spin_loss_rel"] * rng.standard_normal()) \
-                        + p["noise_spin_loss_Nm"] * rng.standard_normal()
-                    rows.append({"gear": gear, "oil_temp_C": temp, "line_pressure_bar": press,
-                                 "input_speed_rpm": n_in + p["noise_stand_speed_rpm"] * rng.standard_normal(),
-                                 "loss_torque_Nm": max(loss, 0.0)})
-    return pd.DataFrame(rows)
+    """Spin losses, no output load, each gear to its top speed (the Malibu's stand procedure)."""
+    return mb.gen_trans_spin_loss(
+        p, spin=lambda p, gear, temp, press, n_in: spin_loss_truth_Nm(gear, temp, press, n_in, p),
+        rng=_rng("trans_spin_loss"))
 
 
 def gen_torque_converter(p=P) -> pd.DataFrame:
