@@ -64,7 +64,9 @@ def stage_outputs(tmp: Path) -> dict:
     return dict(
         vehicle="testcar", kit_name="Test car", kit_description="synthetic",
         results_csv=tmp / "results.csv", audit_csv=tmp / "audit.csv", performance_csv=tmp / "performance.csv",
-        traces={"heavy_udds": tmp / "traces" / "heavy_udds.nc"}, measured_traces={},
+        traces={"heavy_udds": tmp / "traces" / "heavy_udds.nc"},
+        measured_traces={"heavy_udds": pd.DataFrame({"time_s": t, "vehicle_speed_mph": v * 1.01,
+                                                     "engine_speed_rpm": 820 + 50 * v})},
         figures={"engine_fuel_map": tmp / "engine_fuel_map.png"},
         provenance_records=[tmp / "engine.nc.prov.json"], kit_provenance_yaml=tmp / "provenance.yaml",
         engine_attrs={"peak_torque_Nm": 259.0, "peak_torque_speed_rpm": 4400.0}, tc_attrs={"stall_k_factor": 140.0},
@@ -87,6 +89,7 @@ def test_report_has_every_section_and_row(report_html):
     assert "not measured (prediction)" in html
     assert "derated: throttle 91 %" in html  # the dropped point reaches the audit trail
     assert 'alt="energy audit"' in html  # the stacked bar of sinks
+    assert "with the measured trace" in html  # model and test side by side
     assert "Reconstructed data" in html and "engine_map.csv: reconstructed" in html
     assert "modelled, not measured" in html
 

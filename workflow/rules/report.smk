@@ -40,6 +40,7 @@ rule report:
         kit_check=KIT_CHECK_FILE,
         vehicle_yaml=kit_file("vehicle"),
         kit_provenance=kit_provenance_yaml,
+        measured_traces=lambda w: [str(p) for p in load_kit(w.vehicle).trace_files().values()],
         code=code("reporting/build.py", "reporting/figures.py", "reporting/templates/report.html.j2",
                   "workflow/scripts/report.py"),
     output:

@@ -10,15 +10,18 @@ from pipeline.provenance import write_text
 from pipeline.readers import read_trace
 from pipeline.workflow import run
 from reporting.build import build_report
+from simulate.inputs import kit_trace_targets
 
 
 def main(smk):
     kit = load_kit(smk.wildcards.vehicle)
     traces = {Path(p).stem: Path(p) for p in smk.input.traces}
+    # a measured run is drawn beside the simulated run it was the target of (same test weight, cycle)
+    targets, _ = kit_trace_targets(kit)
     measured = {}
-    for test_id in kit.trace_files():
+    for (tw, cyc), (test_id, _, _) in targets.items():
         df, _ = read_trace(kit, test_id)
-        measured[test_id] = df.reset_index(drop=True)
+        measured[f"{tw}_{cyc}"] = df.reset_index(drop=True)
     with xr.open_dataset(smk.input.engine, engine="netcdf4") as ds:
         engine_attrs = dict(ds.attrs)
     with xr.open_dataset(smk.input.converter, engine="netcdf4") as ds:
