@@ -109,3 +109,15 @@ def test_a_raw_change_reruns_only_its_dependents(tmp_path, cycles_mirror):
     assert "driveline_shift_table" in out and "vehicle_json" in out
     for untouched in ("engine_map", "driveline_transmission", "driveline_road_load", "driveline_torque_converter"):
         assert untouched not in out, out
+
+
+def test_editing_a_method_reruns_the_rules_that_use_it(tmp_path, cycles_mirror):
+    """Snakemake does not see imported modules; each rule lists its code as input, so an edit reruns it."""
+    work = project_copy(tmp_path)
+    assert run(work, cycles_mirror, f"derived/{VEHICLE}/vehicle.json").returncode == 0
+    with open(work / "pipeline" / "shifts.py", "a", encoding="utf-8") as f:
+        f.write("\n# an edit\n")
+    r = run(work, cycles_mirror, f"derived/{VEHICLE}/vehicle.json", extra=["-n"])
+    out = r.stdout + r.stderr
+    assert r.returncode == 0 and "driveline_shift_table" in out and "vehicle_json" in out
+    assert "engine_map" not in out and "driveline_transmission" not in out
