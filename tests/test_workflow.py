@@ -121,3 +121,26 @@ def test_editing_a_method_reruns_the_rules_that_use_it(tmp_path, cycles_mirror):
     out = r.stdout + r.stderr
     assert r.returncode == 0 and "driveline_shift_table" in out and "vehicle_json" in out
     assert "engine_map" not in out and "driveline_transmission" not in out
+
+
+def test_a_kit_schedule_of_its_own_runs_through(tmp_path, cycles_mirror):
+    """A cycle that is not one of EPA's: the kit's cycles/<name>.csv, declared with its file and phases."""
+    import pandas as pd
+
+    work = project_copy(tmp_path)
+    epa = work / "raw" / "epa" / VEHICLE
+    (epa / "cycles").mkdir()
+    udds = pd.read_csv(cycles_mirror / "udds.csv").iloc[:301]  # a 300 s city schedule of the kit's own
+    udds.loc[udds.index[-8:], "speed_mph"] = 0.0  # ends at rest
+    udds.to_csv(epa / "cycles" / "city300.csv", index=False)
+    y = epa / "vehicle.yaml"
+    text = y.read_text()
+    text = text.replace('cycles: {value: ["udds", "hwfet", "us06", "la92"]', 'cycles: {value: ["city300"]')
+    text = text.replace("cycles:\n  udds:", "cycles:\n  city300: {phases_s: [0, 120, 300], file: cycles/city300.csv}\n  udds:")
+    y.write_text(text)
+    r = run(work, cycles_mirror, f"reports/{VEHICLE}/results.csv")
+    assert r.returncode == 0, r.stderr[-3000:]
+    res = pd.read_csv(work / "reports" / VEHICLE / "results.csv")
+    assert res["cycle"].tolist() == ["city300", "city300"] and res["phase"].tolist() == [1, 2]
+    assert (work / "derived" / VEHICLE / "cycles" / "city300.csv.prov.json").is_file()
+    assert not (work / "derived" / "cycles").exists()  # no EPA schedule was needed
