@@ -321,10 +321,14 @@ def engine_parameters(p: dict | None = None) -> em.EngineParameters:
     )
 
 
-def _max_torque(p, speed_rpm):
-    e = engine_parameters(p)
+def max_torque_of(e: em.EngineParameters, speed_rpm):
+    """True full-load torque curve [Nm] of an engine model (:func:`kitgen.engine_model.max_torque_Nm`)."""
     return em.max_torque_Nm(speed_rpm, e.peak_torque_Nm, e.peak_torque_speed_rpm, e.rated_power_W,
                             e.rated_power_speed_rpm, e.low_speed_torque_Nm, e.low_speed_rpm)
+
+
+def _max_torque(p, speed_rpm):
+    return max_torque_of(engine_parameters(p), speed_rpm)
 
 
 def rolling_radius_m(p: dict | None = None) -> float:
@@ -482,10 +486,17 @@ def _rng(name: str) -> np.random.Generator:
     return np.random.default_rng([P["seed"], sum(ord(c) * 31**i for i, c in enumerate(name)) % (2**32)])
 
 
-def gen_engine_map(p=P) -> pd.DataFrame:
-    """Steady-state engine dyno points: map, full-load (some derated) and motoring rows."""
-    rng = _rng("engine_map")
-    e = engine_parameters(p)
+def gen_engine_map(p=P, *, engine=None, rng=None, dense_until_rpm=3000.0, full_load_gap_Nm=12.0,
+                   throttle_max_pct=98.0) -> pd.DataFrame:
+    """Steady-state engine dyno points: map, full-load (some derated) and motoring rows.
+
+    ``engine`` (default: this kit's), ``rng`` and the test-plan settings let another kit's
+    generator run the same engine-dyno procedure on its own engine: part-load points are
+    denser up to ``dense_until_rpm`` and stop ``full_load_gap_Nm`` below full load, where the
+    throttle is at most ``throttle_max_pct``.
+    """
+    rng = rng if rng is not None else _rng("engine_map")
+    e = engine if engine is not None else engine_parameters(p)
     rows = []
     derated = dict(zip(p["derated_speeds_rpm"], zip(p["derated_torque_factor"], p["derated_throttle_pct"])))
 
@@ -504,23 +515,23 @@ def gen_engine_map(p=P) -> pd.DataFrame:
                      "fuel_g_per_s": fuel, "throttle_pct": throttle, "kind": kind})
 
     for n_set in p["map_speeds_rpm"]:
-        step = p["map_torque_step_low_Nm"] if n_set <= 3000 else p["map_torque_step_high_Nm"]
-        t_max = float(_max_torque(p, n_set))
+        step = p["map_torque_step_low_Nm"] if n_set <= dense_until_rpm else p["map_torque_step_high_Nm"]
+        t_max = float(max_torque_of(e, n_set))
         t_set = p["map_min_torque_Nm"]
-        while t_set <= t_max - 12.0:
+        while t_set <= t_max - full_load_gap_Nm:
             n = n_set + p["noise_setpoint_speed_rpm"] * rng.standard_normal()
             t = t_set + p["noise_setpoint_torque_Nm"] * rng.standard_normal()
             th = float(em.throttle_pct(e, n, t, p["max_speed_rpm"])) + p["noise_throttle_pct"] * rng.standard_normal()
-            measured(n, t, "map", float(np.clip(th, 0.5, 98.0)))
+            measured(n, t, "map", float(np.clip(th, 0.5, throttle_max_pct)))
             t_set += step
         # full load: the throttle wide open, torque whatever the engine makes
         n = n_set + p["noise_setpoint_speed_rpm"] * rng.standard_normal()
         if n_set in derated:
             factor, th = derated[n_set]
-            t = factor * float(_max_torque(p, n))
+            t = factor * float(max_torque_of(e, n))
             th = th + p["noise_throttle_pct"] * rng.standard_normal()
         else:
-            t = float(_max_torque(p, n))
+            t = float(max_torque_of(e, n))
             th = 100.0 - abs(p["noise_throttle_pct"] * rng.standard_normal())
         measured(n, t, "full_load", th)
     for n_set in p["map_speeds_rpm"]:

@@ -280,9 +280,7 @@ def engine_parameters(p: dict | None = None) -> em.EngineParameters:
 
 def max_torque_Nm(speed_rpm, p: dict | None = None):
     """True full-load torque curve [Nm] (see :func:`kitgen.engine_model.max_torque_Nm`)."""
-    e = engine_parameters(p)
-    return em.max_torque_Nm(speed_rpm, e.peak_torque_Nm, e.peak_torque_speed_rpm, e.rated_power_W,
-                            e.rated_power_speed_rpm, e.low_speed_torque_Nm, e.low_speed_rpm)
+    return mb.max_torque_of(engine_parameters(p), speed_rpm)
 
 
 def rolling_radius_m(p: dict | None = None) -> float:
@@ -387,49 +385,10 @@ def _rng(name: str) -> np.random.Generator:
 
 
 def gen_engine_map(p=P) -> pd.DataFrame:
-    """Steady-state engine dyno points: part load, full load (some derated), motoring."""
-    rng = _rng("engine_map")
-    e = engine_parameters(p)
-    n_min = float(min(p["map_speeds_rpm"]))
-    derated = dict(zip(p["derated_speeds_rpm"], zip(p["derated_torque_factor"], p["derated_throttle_pct"])))
-    rows = []
-
-    def measured(n_true, t_true, kind, throttle):
-        # the stand logged nothing below its lowest speed: a set point scattered below it is mirrored
-        n_true = n_min + abs(n_true - n_min) if n_true < n_min else n_true
-        fuel = 0.0
-        if kind != "motoring":
-            fuel = float(em.fuel_rate_g_per_s(e, n_true, t_true))
-            fuel = fuel * (1.0 + p["noise_fuel_rel"] * rng.standard_normal()) \
-                + p["noise_fuel_g_per_s"] * rng.standard_normal()
-        n_meas = n_true + 0.5 * p["noise_can_speed_rpm"] * rng.standard_normal()
-        rows.append({"speed_rpm": n_min + abs(n_meas - n_min) if n_meas < n_min else n_meas,
-                     "torque_Nm": t_true + p["noise_torque_Nm"] * rng.standard_normal(),
-                     "fuel_g_per_s": fuel, "throttle_pct": throttle, "kind": kind})
-
-    for n_set in p["map_speeds_rpm"]:
-        step = p["map_torque_step_low_Nm"] if n_set <= p["map_dense_until_rpm"] else p["map_torque_step_high_Nm"]
-        t_max = float(max_torque_Nm(n_set, p))
-        t_set = p["map_min_torque_Nm"]
-        while t_set <= t_max - p["map_full_load_gap_Nm"]:
-            n = n_set + p["noise_setpoint_speed_rpm"] * rng.standard_normal()
-            t = t_set + p["noise_setpoint_torque_Nm"] * rng.standard_normal()
-            th = float(em.throttle_pct(e, n, t, p["max_speed_rpm"])) + p["noise_throttle_pct"] * rng.standard_normal()
-            measured(n, t, "map", float(np.clip(th, 0.5, 97.0)))
-            t_set += step
-        n = n_set + p["noise_setpoint_speed_rpm"] * rng.standard_normal()
-        if n_set in derated:
-            factor, th = derated[n_set]
-            t = factor * float(max_torque_Nm(n, p))
-            th = th + p["noise_throttle_pct"] * rng.standard_normal()
-        else:
-            t = float(max_torque_Nm(n, p))
-            th = 100.0 - abs(p["noise_throttle_pct"] * rng.standard_normal())
-        measured(n, t, "full_load", th)
-    for n_set in p["map_speeds_rpm"]:
-        n = n_set + p["noise_setpoint_speed_rpm"] * rng.standard_normal()
-        measured(n, float(em.motoring_torque_Nm(e, n)), "motoring", 0.0)
-    return pd.DataFrame(rows)
+    """Steady-state engine dyno points: the Malibu's engine-dyno procedure on this kit's engine."""
+    return mb.gen_engine_map(p, engine=engine_parameters(p), rng=_rng("engine_map"),
+                             dense_until_rpm=p["map_dense_until_rpm"], full_load_gap_Nm=p["map_full_load_gap_Nm"],
+                             throttle_max_pct=97.0)
 
 
 def gen_engine_spindown(p=P) -> pd.DataFrame:
