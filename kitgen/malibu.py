@@ -842,34 +842,38 @@ def gen_fuel_meter(p=P) -> pd.DataFrame:
 # ---------------------------------------------------------------------------
 # writing
 
-#: kit file -> (lab folder, generator, column formats: decimals or None for text/int)
-KIT_FILES: dict[str, tuple[str, Callable, dict]] = {
-    "engine_map.csv": ("fev", gen_engine_map,
-                       {"speed_rpm": 1, "torque_Nm": 2, "fuel_g_per_s": 4, "throttle_pct": 1, "kind": None}),
-    "engine_spindown.csv": ("fev", gen_engine_spindown, {"time_s": 2, "speed_rpm": 1, "torque_Nm": 1}),
-    "trans_efficiency.csv": ("fev", gen_trans_efficiency,
-                             {"gear": 0, "oil_temp_C": 1, "line_pressure_bar": 2, "input_speed_rpm": 1,
-                              "input_torque_Nm": 2, "output_speed_rpm": 2, "output_torque_Nm": 2}),
-    "trans_spin_loss.csv": ("fev", gen_trans_spin_loss,
-                            {"gear": 0, "oil_temp_C": 1, "line_pressure_bar": 2, "input_speed_rpm": 1,
-                             "loss_torque_Nm": 3}),
-    "torque_converter.csv": ("fev", gen_torque_converter,
-                             {"speed_ratio": 4, "input_speed_rpm": 1, "input_torque_Nm": 2, "output_torque_Nm": 2}),
-    "wot_dyno.csv": ("epa", gen_wot_dyno,
-                     {"vehicle_speed_mph": 2, "gear": 0, "engine_speed_rpm": 1, "engine_torque_Nm": 2,
-                      "throttle_pct": 1}),
-    "line_pressure.csv": ("epa", gen_line_pressure,
-                          {"time_s": 1, "gear": 0, "engine_torque_Nm": 1, "line_pressure_bar": 2, "brake": 0}),
-    "coastdown_drive.csv": ("epa", gen_coastdown_drive,
-                            {"time_s": 1, "vehicle_speed_mph": 3, "gear": 0, "test_weight": None}),
-    "shift_points.csv": ("epa", gen_shift_points,
-                         {"pedal_pct": 0, "direction": None, "from_gear": 0, "to_gear": 0, "vehicle_speed_mph": 1}),
-    "accessory_load.csv": ("epa", gen_accessory_load,
-                           {"test_id": None, "test_weight": None, "cycle": None, "time_s": 0, "voltage_V": 2,
-                            "current_A": 2}),
-    "fuel_meter.csv": ("epa", gen_fuel_meter,
-                       {"test_id": None, "test_weight": None, "cycle": None, "bag_fuel_g": 2, "meter_fuel_g": 2}),
+#: kit file -> (lab folder, column formats: decimals, or None for text); shared by every kit kitgen writes
+FILE_LAYOUT: dict[str, tuple[str, dict]] = {
+    "engine_map.csv": ("fev", {"speed_rpm": 1, "torque_Nm": 2, "fuel_g_per_s": 4, "throttle_pct": 1, "kind": None}),
+    "engine_spindown.csv": ("fev", {"time_s": 2, "speed_rpm": 1, "torque_Nm": 1}),
+    "trans_efficiency.csv": ("fev", {"gear": 0, "oil_temp_C": 1, "line_pressure_bar": 2, "input_speed_rpm": 1,
+                                     "input_torque_Nm": 2, "output_speed_rpm": 2, "output_torque_Nm": 2}),
+    "trans_spin_loss.csv": ("fev", {"gear": 0, "oil_temp_C": 1, "line_pressure_bar": 2, "input_speed_rpm": 1,
+                                    "loss_torque_Nm": 3}),
+    "torque_converter.csv": ("fev", {"speed_ratio": 4, "input_speed_rpm": 1, "input_torque_Nm": 2,
+                                     "output_torque_Nm": 2}),
+    "wot_dyno.csv": ("epa", {"vehicle_speed_mph": 2, "gear": 0, "engine_speed_rpm": 1, "engine_torque_Nm": 2,
+                             "throttle_pct": 1}),
+    "line_pressure.csv": ("epa", {"time_s": 1, "gear": 0, "engine_torque_Nm": 1, "line_pressure_bar": 2,
+                                  "brake": 0}),
+    "coastdown_drive.csv": ("epa", {"time_s": 1, "vehicle_speed_mph": 3, "gear": 0, "test_weight": None}),
+    "shift_points.csv": ("epa", {"pedal_pct": 0, "direction": None, "from_gear": 0, "to_gear": 0,
+                                 "vehicle_speed_mph": 1}),
+    "accessory_load.csv": ("epa", {"test_id": None, "test_weight": None, "cycle": None, "time_s": 0,
+                                   "voltage_V": 2, "current_A": 2}),
+    "fuel_meter.csv": ("epa", {"test_id": None, "test_weight": None, "cycle": None, "bag_fuel_g": 2,
+                               "meter_fuel_g": 2}),
 }
+
+
+def kit_files(namespace: dict) -> dict[str, tuple[str, Callable, dict]]:
+    """kit file -> (lab folder, generator, column formats), with ``gen_<file stem>`` from a kit module's namespace."""
+    return {name: (lab, namespace["gen_" + name.removesuffix(".csv")], formats)
+            for name, (lab, formats) in FILE_LAYOUT.items()}
+
+
+#: kit file -> (lab folder, generator, column formats)
+KIT_FILES: dict[str, tuple[str, Callable, dict]] = kit_files(globals())
 
 NOTICES = {
     "engine_map.csv": "reconstructed: engine-model points (indicated efficiency, Chen-Flynn friction, pumping, knock, "
