@@ -1,18 +1,14 @@
 """Rule driveline_line_pressure: parts/line_pressure.json and figures/line_pressure.png."""
 
 import logging
-import math
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
 
 from pipeline.kit import load_kit  # noqa: E402
 from pipeline.line_pressure import braked_stop_mask, line_pressure_fit, pressure_for_gear  # noqa: E402
 from pipeline.provenance import write_json, write_png, write_provenance  # noqa: E402
 from pipeline.readers import read  # noqa: E402
+from pipeline.figures import finish_gear_grid, gear_grid
 from pipeline.workflow import run
 
 
@@ -28,9 +24,7 @@ def main(sm):
     write_provenance(sm.output.part, rule=sm.rule, function="pipeline.line_pressure.line_pressure_fit",
                      inputs=inputs, params={"breakpoints": n_bp}, events=events)
 
-    ncol = min(3, n_gears)
-    nrow = math.ceil(n_gears / ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4 * ncol, 3.2 * nrow), sharex=True, sharey=True, squeeze=False)
+    fig, axes = gear_grid(n_gears)
     stop = braked_stop_mask(df["gear"], df["brake"], df["engine_torque_Nm"])
     for g in range(1, n_gears + 1):
         ax = axes.flat[g - 1]
@@ -47,14 +41,8 @@ def main(sm):
             ax.legend(fontsize=7)
         ax.set_title(f"gear {g}", fontsize=9)
         ax.grid(alpha=0.3)
-    for ax in axes.flat[n_gears:]:
-        ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("engine torque [Nm]")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("line pressure [bar]")
-    fig.suptitle(f"{kit.config.name}: line pressure, logged points and fit")
-    fig.tight_layout()
+    finish_gear_grid(fig, axes, n_gears, xlabel="engine torque [Nm]", ylabel="line pressure [bar]",
+                     title=f"{kit.config.name}: line pressure, logged points and fit")
     write_png(sm.output.figure, fig)
     write_provenance(sm.output.figure, rule=sm.rule, function="workflow/scripts/driveline_line_pressure.py",
                      inputs=inputs, params={"breakpoints": n_bp})

@@ -1,8 +1,6 @@
 """Rule driveline_transmission: transmission.nc and its two figures."""
 
 import logging
-import math
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -13,6 +11,7 @@ from pipeline.kit import load_kit  # noqa: E402
 from pipeline.provenance import write_netcdf, write_png, write_provenance  # noqa: E402
 from pipeline.readers import read  # noqa: E402
 from pipeline.transmission import setpoints, transmission_tables  # noqa: E402
+from pipeline.figures import finish_gear_grid, gear_grid
 from pipeline.workflow import run
 
 
@@ -42,11 +41,9 @@ def main(sm):
     temps = ds.oil_temp_C.to_numpy()
     th = float(temps[np.argmin(np.abs(temps - float(sm.params.figure_oil_temp_C)))])
     n_gears = ds.sizes["gear"]
-    ncol = min(3, n_gears)
-    nrow = math.ceil(n_gears / ncol)
 
     # gear efficiency against input torque at a few speeds, per gear
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4 * ncol, 3.2 * nrow), sharex=True, sharey=True, squeeze=False)
+    fig, axes = gear_grid(n_gears)
     n_tested = setpoints(points["input_speed_rpm"], rel_tol=0.03, abs_tol=20.0)[0]
     show = n_tested[np.linspace(0, n_tested.size - 1, min(4, n_tested.size)).round().astype(int)]
     show = ds.input_speed_rpm.sel(input_speed_rpm=show, method="nearest").to_numpy()
@@ -68,21 +65,15 @@ def main(sm):
         ax.set_title(f"gear {g} ({float(ds.gear_ratio.sel(gear=g)):.3f})", fontsize=9)
         ax.grid(alpha=0.3)
         ax.set_ylim(max(0.5, float(sl.min()) - 0.02), 1.0)
-    for ax in axes.flat[n_gears:]:
-        ax.set_visible(False)
     axes.flat[0].legend(fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("input torque [Nm]")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("gear efficiency [-]")
-    fig.suptitle(f"{kit.config.name}: gear efficiency at {th:g} °C (dotted: extrapolated; dots: stand)")
-    fig.tight_layout()
+    finish_gear_grid(fig, axes, n_gears, xlabel="input torque [Nm]", ylabel="gear efficiency [-]",
+                     title=f"{kit.config.name}: gear efficiency at {th:g} °C (dotted: extrapolated; dots: stand)")
     write_png(sm.output.fig_eff, fig)
     write_provenance(sm.output.fig_eff, rule=sm.rule, function="workflow/scripts/driveline_transmission.py",
                      inputs=inputs, params={"oil_temp_C": th})
 
     # spin loss against input speed, per gear, at the tested pressures and the pump loss
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4 * ncol, 3.2 * nrow), sharex=True, sharey=True, squeeze=False)
+    fig, axes = gear_grid(n_gears)
     p_tested = ds.line_pressure_bar.sel(line_pressure_bar=setpoints(spin["line_pressure_bar"], abs_tol=0.3)[0],
                                         method="nearest").to_numpy()
     for gi, g in enumerate(ds.gear.values):
@@ -97,15 +88,9 @@ def main(sm):
             ax.plot(s.input_speed_rpm, s.loss_torque_Nm, "o", ms=3, color=c)
         ax.set_title(f"gear {g}", fontsize=9)
         ax.grid(alpha=0.3)
-    for ax in axes.flat[n_gears:]:
-        ax.set_visible(False)
     axes.flat[0].legend(fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("input speed [rpm]")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("spin loss [Nm]")
-    fig.suptitle(f"{kit.config.name}: spin loss at {th:g} °C (dashed: pump loss; dots: stand)")
-    fig.tight_layout()
+    finish_gear_grid(fig, axes, n_gears, xlabel="input speed [rpm]", ylabel="spin loss [Nm]",
+                     title=f"{kit.config.name}: spin loss at {th:g} °C (dashed: pump loss; dots: stand)")
     write_png(sm.output.fig_spin, fig)
     write_provenance(sm.output.fig_spin, rule=sm.rule, function="workflow/scripts/driveline_transmission.py",
                      inputs=inputs, params={"oil_temp_C": th})
