@@ -540,10 +540,11 @@ def gen_engine_map(p=P, *, engine=None, rng=None, dense_until_rpm=3000.0, full_l
     return pd.DataFrame(rows)
 
 
-def gen_engine_spindown(p=P) -> pd.DataFrame:
-    """Ignition-off spin-down in park, J dω/dt = T_motoring(ω), with CAN torque."""
-    rng = _rng("engine_spindown")
-    e = engine_parameters(p)
+def gen_engine_spindown(p=P, *, engine=None, rng=None) -> pd.DataFrame:
+    """Ignition-off spin-down in park, J dω/dt = T_motoring(ω), with CAN torque
+    (``engine`` and ``rng`` as in :func:`gen_engine_map`)."""
+    rng = rng if rng is not None else _rng("engine_spindown")
+    e = engine if engine is not None else engine_parameters(p)
     t, n = em.spindown(p["spindown_start_rpm"], p["total_inertia_kgm2"],
                        lambda x: em.motoring_torque_Nm(e, max(x, 0.0)), 1.0 / p["spindown_rate_Hz"])
     torque = em.motoring_torque_Nm(e, n) + p["noise_can_torque_Nm"] * rng.standard_normal(n.size)

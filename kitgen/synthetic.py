@@ -392,16 +392,8 @@ def gen_engine_map(p=P) -> pd.DataFrame:
 
 
 def gen_engine_spindown(p=P) -> pd.DataFrame:
-    """Ignition-off spin-down in park, J dω/dt = T_motoring(ω), with CAN torque."""
-    rng = _rng("engine_spindown")
-    e = engine_parameters(p)
-    t, n = em.spindown(p["spindown_start_rpm"], p["total_inertia_kgm2"],
-                       lambda x: em.motoring_torque_Nm(e, max(x, 0.0)), 1.0 / p["spindown_rate_Hz"])
-    torque = em.motoring_torque_Nm(e, n) + p["noise_can_torque_Nm"] * rng.standard_normal(n.size)
-    res = p["can_torque_resolution_Nm"]
-    torque = np.minimum(np.round(torque / res) * res, -res)
-    speed = np.maximum(n + p["noise_can_speed_rpm"] * rng.standard_normal(n.size), 0.0)
-    return pd.DataFrame({"time_s": t, "speed_rpm": speed, "torque_Nm": torque})
+    """Ignition-off spin-down in park: the Malibu's procedure on this kit's engine and inertia."""
+    return mb.gen_engine_spindown(p, engine=engine_parameters(p), rng=_rng("engine_spindown"))
 
 
 def gen_wot_dyno(p=P) -> pd.DataFrame:
