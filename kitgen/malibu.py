@@ -631,18 +631,24 @@ def gen_trans_spin_loss(p=P, *, spin=None, rng=None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def gen_torque_converter(p=P) -> pd.DataFrame:
-    """Converter unlocked, input held, speed ratio swept."""
-    rng = _rng("torque_converter")
+def gen_torque_converter(p=P, *, k_factor=None, torque_ratio=None, rng=None) -> pd.DataFrame:
+    """Converter unlocked, input held, speed ratio swept: T_in = (N/K)², T_out = TR·T_in.
+
+    ``k_factor(p, sr)`` [rpm/√Nm] and ``torque_ratio(p, sr)`` are the truth (default: this kit's
+    converter), ``rng`` the noise stream.
+    """
+    k_factor = k_factor or (lambda p, sr: dm.k_factor(sr, p["tc_stall_k"], p["tc_capacity_exponent"]))
+    torque_ratio = torque_ratio or (lambda p, sr: dm.torque_ratio(sr, p["tc_stall_torque_ratio"],
+                                                                 p["tc_coupling_speed_ratio"],
+                                                                 p["tc_torque_ratio_shape"]))
+    rng = rng if rng is not None else _rng("torque_converter")
+    lo = float(min(p["tc_speed_ratios"]))
     rows = []
     for sr_set in p["tc_speed_ratios"]:
-        sr = float(np.clip(sr_set + p["noise_tc_speed_ratio"] * rng.standard_normal(), p["tc_speed_ratios"][0],
-                           0.995))
+        sr = float(np.clip(sr_set + p["noise_tc_speed_ratio"] * rng.standard_normal(), lo, 0.995))
         n_in = p["tc_input_speed_rpm"] + p["noise_stand_speed_rpm"] * 3 * rng.standard_normal()
-        k = float(dm.k_factor(sr, p["tc_stall_k"], p["tc_capacity_exponent"]))
-        t_in = (n_in / k) ** 2
-        tr = float(dm.torque_ratio(sr, p["tc_stall_torque_ratio"], p["tc_coupling_speed_ratio"],
-                                   p["tc_torque_ratio_shape"]))
+        t_in = (n_in / float(k_factor(p, sr))) ** 2
+        tr = float(torque_ratio(p, sr))
         rows.append({"speed_ratio": sr, "input_speed_rpm": n_in,
                      "input_torque_Nm": t_in * (1.0 + p["noise_tc_torque_rel"] * rng.standard_normal())
                      + p["noise_tc_torque_Nm"] * rng.standard_normal(),
@@ -651,14 +657,17 @@ def gen_torque_converter(p=P) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def gen_shift_points(p=P) -> pd.DataFrame:
-    """Upshift (road) and downshift (dyno) speeds at fixed pedal positions."""
-    rng = _rng("shift_points")
+def gen_shift_points(p=P, *, shift_speed=None, rng=None) -> pd.DataFrame:
+    """Upshift (road) and downshift (dyno) speeds at fixed pedal positions
+    (``shift_speed(p, direction, from_gear, pedal_pct)`` the truth, default this kit's)."""
+    shift_speed = shift_speed or shift_speed_mph
+    rng = rng if rng is not None else _rng("shift_points")
     n = len(p["gear_ratios"])
     rows = []
-    for direction, pairs in (("up", [(g, g + 1) for g in range(1, n)]), ("down", [(g + 1, g) for g in range(n - 1, 0, -1)])):
+    for direction, pairs in (("up", [(g, g + 1) for g in range(1, n)]),
+                             ("down", [(g + 1, g) for g in range(n - 1, 0, -1)])):
         for fg, tg in pairs:
-            v = shift_speed_mph(p, direction, fg, np.asarray(p["shift_pedals_pct"], dtype=float))
+            v = shift_speed(p, direction, fg, np.asarray(p["shift_pedals_pct"], dtype=float))
             # noise small against the 10 % pedal step, and never breaking the order in pedal
             v = np.maximum.accumulate(v + p["noise_shift_speed_mph"] * rng.standard_normal(v.size))
             for ped, vi in zip(p["shift_pedals_pct"], v):

@@ -429,37 +429,15 @@ def gen_trans_spin_loss(p=P) -> pd.DataFrame:
 
 
 def gen_torque_converter(p=P) -> pd.DataFrame:
-    """Converter unlocked, input held, speed ratio swept: T_in = (N/K)², T_out = TR·T_in."""
-    rng = _rng("torque_converter")
-    rows = []
-    lo = float(min(p["tc_speed_ratios"]))
-    for sr_set in p["tc_speed_ratios"]:
-        sr = float(np.clip(sr_set + p["noise_tc_speed_ratio"] * rng.standard_normal(), lo, 0.995))
-        n_in = p["tc_input_speed_rpm"] + 3.0 * p["noise_stand_speed_rpm"] * rng.standard_normal()
-        t_in = (n_in / float(k_factor_truth(sr, p))) ** 2
-        tr = float(torque_ratio_truth(sr, p))
-        rows.append({"speed_ratio": sr, "input_speed_rpm": n_in,
-                     "input_torque_Nm": t_in * (1.0 + p["noise_tc_torque_rel"] * rng.standard_normal())
-                     + p["noise_tc_torque_Nm"] * rng.standard_normal(),
-                     "output_torque_Nm": tr * t_in * (1.0 + p["noise_tc_torque_rel"] * rng.standard_normal())
-                     + p["noise_tc_torque_Nm"] * rng.standard_normal()})
-    return pd.DataFrame(rows)
+    """Converter unlocked, input held, speed ratio swept (the Malibu's procedure, this kit's converter)."""
+    return mb.gen_torque_converter(p, k_factor=lambda p, sr: k_factor_truth(sr, p),
+                                   torque_ratio=lambda p, sr: torque_ratio_truth(sr, p), rng=_rng("torque_converter"))
 
 
 def gen_shift_points(p=P) -> pd.DataFrame:
-    """Upshift and downshift speeds at fixed pedal positions."""
-    rng = _rng("shift_points")
-    n = len(p["gear_ratios"])
-    rows = []
-    for direction, pairs in (("up", [(g, g + 1) for g in range(1, n)]),
-                             ("down", [(g + 1, g) for g in range(n - 1, 0, -1)])):
-        for fg, tg in pairs:
-            v = shift_speed_mph(direction, fg, np.asarray(p["shift_pedals_pct"], dtype=float), p)
-            v = np.maximum.accumulate(v + p["noise_shift_speed_mph"] * rng.standard_normal(v.size))
-            for ped, vi in zip(p["shift_pedals_pct"], v):
-                rows.append({"pedal_pct": ped, "direction": direction, "from_gear": fg, "to_gear": tg,
-                             "vehicle_speed_mph": vi})
-    return pd.DataFrame(rows)
+    """Upshift and downshift speeds at fixed pedal positions (the Malibu's procedure, this kit's shifting)."""
+    return mb.gen_shift_points(p, shift_speed=lambda p, d, fg, ped: shift_speed_mph(d, fg, ped, p),
+                               rng=_rng("shift_points"))
 
 
 def gen_coastdown_drive(p=P) -> pd.DataFrame:
