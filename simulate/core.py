@@ -8,8 +8,9 @@ Each step calls the stages of :mod:`simulate.stages` (driver, shift
 controller, engine, converter, lockup clutch, gearbox, shift, vehicle, audit),
 each compiled inline, in this order:
 
-1. the driver compares the target speed at the end of the step with the
-   present speed and asks for a wheel force (feed-forward from the target
+1. the driver compares its target at the end of the step (the schedule's taut
+   string within ``driver.speed_band_mph``: :func:`simulate.stages.driver_view_mps`)
+   with the present speed and asks for a wheel force (feed-forward from the target
    acceleration and road load, plus PI), which becomes an engine torque
    command or a brake force;
 2. the transmission controller (every decision interval) picks a gear with
@@ -250,6 +251,8 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
     pedal_off = cut_time = tip_mass = a_f = f_drive_prev = lu_frac = lu_ref = a_prev = spin_prev = pump_prev = 0.0
     flare_t0, p_filt, lu_sign, tr_prev, eff_prev, ph = -1e30, p.accessory_load_W, 1.0, 1.0, 0.95, 0
     tgt1 = target_mps(sched, sched_dt, 0.0)
+    view = st.driver_view_mps(sched, p.driver_speed_band_mps)  # what the driver steers by
+    drv1 = target_mps(view, sched_dt, 0.0)
 
     for k in range(n_steps):
         t = k * dt
@@ -257,7 +260,9 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
             ph += 1
         tgt0 = tgt1
         tgt1 = target_mps(sched, sched_dt, t + dt)
-        a_tgt = (tgt1 - tgt0) / dt
+        drv0 = drv1
+        drv1 = target_mps(view, sched_dt, t + dt)
+        a_tgt = (drv1 - drv0) / dt
         wot = t >= wot_start - 1e-12
         # ---- shift: the oncoming clutch locks at the end of a shift
         if shifting and not neutral:
@@ -268,10 +273,10 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
         tied = not shifting
         w_t0 = G * v / r if tied else w_t
         # ---- driver
-        u, drv_i, hold = st.driver_force_N(p, wot, tgt1, v, a_tgt, sat, drv_i, G, dt)
+        u, drv_i, hold = st.driver_force_N(p, wot, drv1, v, a_tgt, sat, drv_i, G, dt)
         pedal_off = 0.0 if u > 0.0 else pedal_off + dt
         # ---- shift controller
-        p_dem, p_filt = st.shift_power_demand_W(p, wot, tgt1, a_tgt, u, v, G, p_filt, dt)
+        p_dem, p_filt = st.shift_power_demand_W(p, wot, drv1, a_tgt, u, v, G, p_filt, dt)
         if not shifting and t >= next_decision - 1e-12:
             next_decision += p.decision_interval_s
             new = decide_gear(m, p, gear, v, p_dem, time_in_gear, w_e, w_t0, w_e_prev, dt)

@@ -121,6 +121,16 @@ class DriverParameters(_Block):
         description="Anti-windup bound on the integrated speed error [m/s·s]. Source: assumed: 2 m/s·s "
                     "at ki 0.5 gives at most 1 m/s² of integral action.",
     )
+    speed_band_mph: float = Field(
+        0.0, ge=0, le=2.0,
+        description="Half-width of a band around the schedule within which the driver steers by the taut "
+                    "string (the shortest speed curve inside the band) rather than by every sample [mph]; 0 "
+                    "follows every sample (the schedule, linear between its points). Source: assumed: 0, as a "
+                    "certification driver reproduces the trace's inertial work: SAE J2951's inertial work "
+                    "rating must stay within -2 % to +4 % (WLTP drive-trace criteria, JARI WLTP-18-06e), and "
+                    "a band of 0.1 mph already removes 3-6 % of it on the EPA schedules (0.5 mph: 10-18 %; "
+                    "docs/simulator.md, 'Driver'). A band > 0 models a smoother driver, for studies.",
+    )
     brake_hold_mps2: float = Field(
         3.0, gt=0,
         description="Deceleration-equivalent brake force that holds the car at rest while the target "

@@ -115,6 +115,7 @@ SCALARS: tuple[Scalar, ...] = (
     Scalar("driver_ki_per_s2", "1/s^2", "simulation.driver.ki_per_s2", convert=_same),
     Scalar("driver_integral_limit_mps_s", "m", "simulation.driver.integral_limit_mps_s", convert=_same),
     Scalar("brake_hold_mps2", "m/s^2", "simulation.driver.brake_hold_mps2", convert=_same),
+    Scalar("driver_speed_band_mps", "m/s", "simulation.driver.speed_band_mph", convert=_mph),
     Scalar("line_pressure_at_stop_bar", "bar",
            f"{_D}: vehicle.json line_pressure.brake_at_stop_bar (else the lowest first-gear pressure)"),
     Scalar("n_gears", "1", f"{_D}: simulation.json gear_ratios (count)"),

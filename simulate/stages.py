@@ -9,7 +9,7 @@ and returns floats; none keeps state of its own, the loop carries it.
 =====================  ==============================================================
 stage                  functions
 =====================  ==============================================================
-driver                 :func:`driver_force_N`, :func:`brake_force_N`
+driver                 :func:`driver_view_mps` (once per run), :func:`driver_force_N`, :func:`brake_force_N`
 shift controller       :func:`shift_power_demand_W`, :func:`simulate.shift.choose_gear`
 engine                 :func:`idle_target_rpm`, :func:`idle_governor_Nm`, :func:`fuel_cut`,
                        :func:`engine_command_Nm`, :func:`air_path_torque_Nm`, :func:`engine_torque_Nm`,
@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -143,6 +144,80 @@ def driver_force_N(p, wot, target_mps, speed_mps, target_accel_mps2, saturated, 
     u = (driver_mass_kg(p, ratio) * (target_accel_mps2 + p.driver_kp_per_s * e + p.driver_ki_per_s2 * integral_m)
          + road_load_N(p, target_mps))
     return u, integral_m, False
+
+
+@njit(cache=True, error_model="numpy")
+def driver_view_mps(sched_mps, band_mps):
+    """The speed trace the driver steers by: the taut string through the band ``±band_mps`` of the schedule [m/s].
+
+    Parameters
+    ----------
+    sched_mps : ndarray
+        Target speeds at uniform times (the schedule, linear between samples) [m/s].
+    band_mps : float
+        Half-width of the band the driver keeps the car in [m/s]; 0 gives the schedule itself.
+
+    Returns
+    -------
+    ndarray
+        The driver's target at the same times (linear between them, as the schedule) [m/s].
+
+    Notes
+    -----
+    Of all speed curves staying within :math:`[v_i - \\delta, v_i + \\delta]` at every
+    sample (at least 0; exactly the schedule where it is 0 and at both ends), the
+    taut string is the shortest; it is piecewise linear with corners only where it
+    touches the band, and it minimises :math:`\\int f(\\dot v)\\,dt` for every convex
+    :math:`f`, so also the acceleration effort :math:`\\int a^2 dt`. A driver following
+    it holds speed (and torque) through wiggles of the schedule smaller than the band
+    and follows every larger change. Computed by string pulling: from the last corner,
+    the band of feasible slopes narrows sample by sample until a bound of the next
+    sample falls outside it; the string then bends at the sample that set the violated
+    slope bound, which becomes the next corner.
+
+    References
+    ----------
+    P. L. Davies and A. Kovac, Local extremes, runs, strings and multiresolution,
+    Annals of Statistics 29 (2001) 1-65 (the taut string and its minimising property).
+    """
+    n = sched_mps.shape[0]
+    out = sched_mps.copy()
+    if band_mps <= 0.0 or n < 3:
+        return out
+    lo = np.empty(n)
+    hi = np.empty(n)
+    for i in range(n):
+        if sched_mps[i] <= 0.0 or i == 0 or i == n - 1:
+            lo[i] = hi[i] = max(sched_mps[i], 0.0)
+        else:
+            lo[i] = max(sched_mps[i] - band_mps, 0.0)
+            hi[i] = sched_mps[i] + band_mps
+    a, ya = 0, lo[0]
+    while a < n - 1:
+        s_lo, s_hi, k_lo, k_hi = -np.inf, np.inf, a + 1, a + 1
+        corner, y_corner, slope = n - 1, 0.0, 0.0
+        j = a + 1
+        while j < n:
+            d = float(j - a)
+            sl, sh = (lo[j] - ya) / d, (hi[j] - ya) / d
+            if sl > s_hi:          # the next lower bound is above every feasible slope: bend down at k_hi
+                corner, y_corner, slope = k_hi, hi[k_hi], s_hi
+                break
+            if sh < s_lo:          # the next upper bound is below: bend up at k_lo
+                corner, y_corner, slope = k_lo, lo[k_lo], s_lo
+                break
+            if sl >= s_lo:
+                s_lo, k_lo = sl, j
+            if sh <= s_hi:
+                s_hi, k_hi = sh, j
+            j += 1
+        if j == n:                 # the pinned last sample is reached: one straight piece
+            corner, y_corner, slope = n - 1, lo[n - 1], (lo[n - 1] - ya) / float(n - 1 - a)
+        for i in range(a + 1, corner):
+            out[i] = ya + slope * (i - a)
+        out[corner] = y_corner
+        a, ya = corner, y_corner
+    return out
 
 
 @njit(cache=True, inline="always", error_model="numpy")
