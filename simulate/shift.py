@@ -28,6 +28,7 @@ from simulate.lookup import bilinear, interp1, interp1_row
 from simulate.params import SHIFT_STRATEGIES
 
 RPM_PER_RADPS = 30.0 / math.pi
+MPH_TO_MPS = 0.44704
 #: codes of the strategies (``Scalars.shift_strategy_code``): their place in SHIFT_STRATEGIES
 ALPHASHIFT = SHIFT_STRATEGIES.index("alphashift")
 TABLE = SHIFT_STRATEGIES.index("table")
@@ -73,13 +74,13 @@ def max_power_gear(ratio, p, e_n, e_tmax, speed_mps, gear=-1, slip_rpm=0.0, rise
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, gear, speed_mps, engine_power_W, time_in_gear_s,
-                    slip_rpm=0.0, rise_rpm=0.0):
-    """Least-fuel gear for the engine power asked, within speed and torque-reserve limits.
+def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps,
+                    engine_power_W, time_in_gear_s, slip_rpm=0.0, rise_rpm=0.0):
+    """Least-fuel gear for the engine power asked, within speed and torque-reserve limits and the kit's shift lines.
 
     Parameters
     ----------
-    ratio, p, e_n, e_t, e_fuel, e_tmax : ndarray
+    ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd_v, sd_len : ndarray
         Fields of ``simulate.inputs.Model`` (passed apart: a numba call taking the
         whole named tuple pays a reference-count update per array).
     gear : int
@@ -110,15 +111,28 @@ def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, gear, speed_mps, engine_
     :math:`P/\\omega_g \\le (1 - r) T_{max}(n_g)`, with reserve :math:`r`
     raised by the reserve hysteresis for gears other than the present one.
     Among the feasible gears the one with least :math:`\\dot m_f(n_g, P/\\omega_g)`
-    wins. A present gear outside the speed limits or unable to deliver the
-    power at all is left at once (for the least-fuel feasible gear, else the
-    least-fuel gear that can deliver, else the most powerful one); otherwise
-    the gear is held for the minimum time, then left when it no longer meets
-    the reserve or another gear saves more than the fuel hysteresis.
+    wins (:func:`least_fuel_gear`). Then, as a transmission controller does:
+
+    * **kick-down**: a present gear unable to deliver the power, or to deliver it
+      with the reserve, is left at once for that gear, downwards by as many gears
+      as it takes (the only skip shift);
+    * a present gear outside the engine-speed limits is left at once, one gear
+      towards them;
+    * otherwise one gear at a time, and only inside the band the kit's own shift
+      lines leave open at this pedal (:func:`pedal_from_power_pct`): never above the
+      upshift line of the present gear (the gear is left there, whatever the fuel,
+      if the next one is feasible), never below its downshift line; a fuel-motivated
+      shift waits ``min_time_in_gear_s``, needs ``hysteresis_pct`` of saving, and
+      goes up only at or above the next gear's downshift line and down only at or
+      below the lower gear's upshift line, so that the controller never picks a gear
+      its own lines would leave at once. The lines' gap is the hysteresis between
+      an upshift and the downshift that undoes it. Gears without a curve in the table
+      are not bounded by it.
 
     References
     ----------
-    SAE 2015-01-1140, Benchmarking and Modeling of a Conventional Mid-Size Car Using ALPHA.
+    SAE 2015-01-1140, Benchmarking and Modeling of a Conventional Mid-Size Car Using ALPHA
+    (the parametric strategy; the car's up- and downshift lines measured at fixed pedal).
     """
     ng = int(p.n_gears)
     base = p.torque_reserve
@@ -129,42 +143,69 @@ def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, gear, speed_mps, engine_
     cur_able = False
     cur_reserve = False
     cur_fuel = math.inf
+    over = False       # the present gear above the engine-speed limit
+    under = False      # ... below it
+    fuel_up = math.inf
+    fuel_down = math.inf
     for j in range(ng):
         n = gear_engine_speed_rpm(ratio, p, j, speed_mps)
-        if n + slip_rpm + (rise_rpm if j == gear else 0.0) > p.shift_max_engine_speed_rpm:
-            continue
-        if j > 0 and n < p.shift_min_engine_speed_rpm:
-            continue
         w = n / RPM_PER_RADPS
         tq = engine_power_W / w
         t_max = interp1(e_n, e_tmax, n)
+        if j == gear:
+            cur_able = tq <= t_max
+            cur_reserve = tq <= (1.0 - base) * t_max
+        if n + slip_rpm + (rise_rpm if j == gear else 0.0) > p.shift_max_engine_speed_rpm:
+            over = over or j == gear
+            continue
+        if j > 0 and n < p.shift_min_engine_speed_rpm:
+            under = under or j == gear
+            continue
         if tq > t_max:
             continue
         f = bilinear(e_n, e_t, e_fuel, n, tq)
         if j == gear:
-            cur_able = True
             cur_fuel = f
-            cur_reserve = tq <= (1.0 - base) * t_max
         if f < able_fuel:
             able_fuel = f
             able = j
         reserve = base if j == gear else base + p.torque_reserve_hysteresis
-        if tq <= (1.0 - reserve) * t_max and f < best_fuel:
-            best_fuel = f
-            best = j
-    if not cur_able:
-        # outside the speed limits or unable to deliver the power: shift now
-        if best >= 0:
-            return best
-        if able >= 0:
-            return able
-        return max_power_gear(ratio, p, e_n, e_tmax, speed_mps, gear, slip_rpm, rise_rpm)
-    if time_in_gear_s < p.min_time_in_gear_s:
+        if tq <= (1.0 - reserve) * t_max:
+            if f < best_fuel:
+                best_fuel = f
+                best = j
+            if j == gear + 1:
+                fuel_up = f
+            if j == gear - 1:
+                fuel_down = f
+    if over:
+        return min(gear + 1, ng - 1)
+    pedal = pedal_from_power_pct(p, engine_power_W)
+    v_mph = speed_mps / MPH_TO_MPS
+    down_line = -math.inf    # the table's downshift speed out of the present gear at this pedal
+    if gear > 0 and sd_len[gear] > 0:
+        down_line = interp1_row(sd_p, sd_v, sd_len, gear, pedal)
+    if not cur_able or (not cur_reserve and (best >= 0 or under) and (under or v_mph < down_line)):
+        # kick-down: the power asked needs a lower gear now, skipping gears if it takes that
+        pick = best if best >= 0 else able
+        if pick < 0:
+            pick = max_power_gear(ratio, p, e_n, e_tmax, speed_mps, gear, slip_rpm, rise_rpm)
+        if pick > gear:
+            return gear + 1
+        return pick
+    if under and gear > 0:
+        return gear - 1
+    if time_in_gear_s < p.min_time_in_gear_s or best == gear or best < 0:
         return gear
-    if not cur_reserve and best >= 0:
-        return best
-    if best >= 0 and best != gear and best_fuel < cur_fuel * (1.0 - p.fuel_hysteresis):
-        return best
+    if best > gear:
+        # the next gear, if the car's own lines would hold it here
+        hold = -math.inf if sd_len[gear + 1] <= 0 else interp1_row(sd_p, sd_v, sd_len, gear + 1, pedal)
+        if v_mph >= hold and fuel_up < cur_fuel * (1.0 - p.fuel_hysteresis):
+            return gear + 1
+        return gear
+    hold = math.inf if su_len[gear - 1] <= 0 else interp1_row(su_p, su_v, su_len, gear - 1, pedal)
+    if v_mph <= hold and fuel_down < cur_fuel * (1.0 - p.fuel_hysteresis):
+        return gear - 1
     return gear
 
 
@@ -240,8 +281,8 @@ def choose_gear(p, ratio, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd
     code = int(p.shift_strategy_code)
     if code == TABLE:
         return table_gear(p, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps, engine_power_W)
-    return alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, gear, speed_mps, engine_power_W, time_in_gear_s,
-                           slip_rpm, rise_rpm)
+    return alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps,
+                           engine_power_W, time_in_gear_s, slip_rpm, rise_rpm)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -252,8 +293,8 @@ def initial_gear(m, p, speed_mps, gear0, neutral):
     -----
     At rest or in neutral: first gear. Moving: the strategy's gear for the
     road-load power at that speed, :math:`P = (A + Bv + Cv^2) v / 0.9 + P_{acc}`;
-    ``alphashift`` takes one decision with no minimum time in gear pending,
-    ``table`` is stepped from first gear until it stops shifting.
+    each strategy is stepped from first gear (``alphashift`` with no minimum time in
+    gear pending) until it stops shifting.
     """
     n_gears = m.ratio.shape[0]
     gear = gear0
@@ -270,5 +311,10 @@ def initial_gear(m, p, speed_mps, gear0, neutral):
                         break
                     gear = g2
             else:
-                gear = alphashift_gear(m.ratio, p, m.e_n, m.e_t, m.e_fuel, m.e_tmax, 0, v, p_guess, 1e9)
+                for _ in range(n_gears):
+                    g2 = alphashift_gear(m.ratio, p, m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.su_p, m.su_v, m.su_len,
+                                         m.sd_p, m.sd_v, m.sd_len, gear, v, p_guess, 1e9)
+                    if g2 == gear:
+                        break
+                    gear = g2
     return min(gear, n_gears - 1)
