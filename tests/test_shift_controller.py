@@ -144,7 +144,8 @@ def test_cruise_torque_swing_is_the_schedules_own(derived_dir):
     because the schedule's 1 Hz samples accelerate and decelerate; the swing the driver adds of
     its own is small. Expected: the torque the schedule itself asks, (m_d a_sched + F_RL(v_sched))
     r / (G η), from the traced target, gear ratio and efficiency; the model's std within 15 % of
-    it on every stretch without a shift. (A driver PI gain of 4x makes it fail.)"""
+    it on every stretch without a shift. (A feed-forward of twice the target acceleration makes it fail;
+    a PI gain of 4x does not: the PI carries little of the swing.)"""
     model, _ = _model(derived_dir)
     sdt, sched = _cycle("us06")
     run = results.simulate_run(model, sdt, sched, [0.0, float((sched.size - 1) * sdt)],
