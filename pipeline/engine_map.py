@@ -1028,7 +1028,8 @@ def grid_extent(
         events.append(Event("extrapolated", f"max torque at {tmax_ext.sum()} grid speeds outside "
                                             f"{curve['speed_rpm'].min():g}-{curve['speed_rpm'].max():g} rpm",
                             "linear extrapolation of the end segments of the max-torque curve (clipped to "
-                            "half the lowest .. the highest measured max torque)",
+                            "half the lowest .. the highest measured max torque): the first-order continuation "
+                            "of the measured end slope, adding no shape the data do not show (docs/engine.md)",
                             {"speed_rpm": speed_axis[tmax_ext], "torque_Nm": tmax_grid[tmax_ext]}))
     if np.any(tmax_grid <= mot_grid):
         i = int(np.argmax(tmax_grid <= mot_grid))

@@ -578,3 +578,25 @@ def test_unknown_gridding_method_fails_before_any_work(synth):
     df, wot, _ = synth
     with pytest.raises(ValueError, match="unknown gridding method 'spline'.*clough_tocher.*delaunay_linear"):
         build(df, wot, gridding_method="spline")
+
+
+def test_max_torque_below_the_lowest_full_load_speed_is_the_end_segment_line_and_an_event(synth):
+    """Below the lowest full-load speed (to the grid's low end, below idle) max torque is the line
+    through the curve's two lowest points (hand calculation from ``r.max_torque``), clipped to
+    [half the lowest, the highest] measured max torque, and the provenance has an ``extrapolated``
+    event naming those grid speeds and values (issue 13: the launch reads torque there)."""
+    _, _, r = synth
+    ds = r.dataset
+    curve = r.max_torque.sort_values("speed_rpm")
+    s0, s1 = curve["speed_rpm"].iloc[:2].to_numpy(float)
+    t0, t1 = curve["torque_Nm"].iloc[:2].to_numpy(float)
+    speed = ds["speed_rpm"].values
+    low = speed < s0
+    assert low.sum() >= 2
+    expected = np.clip(t0 + (t1 - t0) / (s1 - s0) * (speed[low] - s0),
+                       0.5 * curve["torque_Nm"].min(), curve["torque_Nm"].max())
+    np.testing.assert_allclose(ds["max_torque_Nm"].values[low], expected, rtol=1e-12)
+    ev = [e for e in r.events if e.action == "extrapolated" and e.what.startswith("max torque at")]
+    assert len(ev) == 1
+    np.testing.assert_allclose(np.asarray(ev[0].data["speed_rpm"])[: low.sum()], speed[low])
+    np.testing.assert_allclose(np.asarray(ev[0].data["torque_Nm"])[: low.sum()], expected, rtol=1e-12)
