@@ -183,3 +183,25 @@ def test_driver_view_is_the_taut_string_of_the_band():
     view = driver_view_mps(sched, 0.3)
     assert np.abs(view - sched).max() <= 0.3 + 1e-9
     assert np.all(view[sched <= 0.0] == 0.0)
+
+
+def test_a_reserve_kick_down_comes_below_the_kits_downshift_line(runs):
+    """A downshift out of a gear that could still give the power asked (T = P/ω <= T_max) but not
+    with the torque reserve comes only where the kit's own table would downshift at that pedal:
+    below the downshift line of the gear left. Power wiggles of a cruise that the present gear can
+    give do not shift it (what made US06 cruise hunt 5 <-> 6 on the Malibu)."""
+    model, rr = runs
+    p = model.scalars
+    r = p.torque_reserve
+    checked = 0
+    for name, run in rr.items():
+        for s in _shift_rows(model, run):
+            able = s["t_need_Nm"] <= s["t_max_Nm"]
+            short = s["t_need_Nm"] > (1.0 - r) * s["t_max_Nm"]
+            lugging = s["from"] > 1 and s["engine_rpm"] < p.shift_min_engine_speed_rpm + 50.0
+            if s["to"] >= s["from"] or not (able and short) or lugging:
+                continue
+            line = interp1_row(model.sd_p, model.sd_v, model.sd_len, s["from"] - 1, s["pedal"])
+            assert s["speed_mph"] <= line + DECISION_SLACK_MPH, (name, s, line)
+            checked += 1
+    assert checked >= 1
