@@ -28,6 +28,10 @@ from pipeline.provenance import Event
 
 __all__ = ["k_factor", "extrapolate_low_speed_ratio", "mirror_backdrive", "converter_table"]
 
+#: why the curves are extended to stall as they are (the reason of the ``extrapolated`` event)
+_WHY_STALL = (" (K flat at stall; the torque ratio close to linear in SR from stall, as the stator's reaction "
+              "torque falls with turbine speed: docs/driveline.md)")
+
 
 def k_factor(speed_rpm, torque_Nm):
     """Capacity (K) factor of a converter pump.
@@ -380,9 +384,7 @@ def converter_table(
         events.append(Event("extrapolated", f"speed ratio {drive[low][0]:g} to {drive[low][-1]:g} (below the "
                             f"lowest tested {lo:g})",
                             f"capacity 1/K^2 (degree {capacity_degree} in SR^2) and torque ratio (degree "
-                            f"{torque_ratio_degree}) fitted in SR over {lo:g} to {lo + fit_span:g} (K flat at "
-                            "stall; the torque ratio close to linear in SR from stall, as the stator's reaction "
-                            "torque falls with turbine speed: docs/driveline.md)",
+                            f"{torque_ratio_degree}) fitted in SR over {lo:g} to {lo + fit_span:g}{_WHY_STALL}",
                             {"capacity_coefficients": ck, "torque_ratio_coefficients": ct}))
     gap = (drive > hi) & (drive < 1.0)
     cap[gap] = np.interp(drive[gap], [hi, 1.0], [np.interp(hi, sr_t, cap_t), 1.0 / k_coupling**2])

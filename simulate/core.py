@@ -189,14 +189,16 @@ def allocate(dt, phase_bounds_s, opts):
 
 
 @njit(cache=True, error_model="numpy")
-def initial_state(m, p, opts, neutral):
-    """Speed [m/s], gear, its overall ratio, turbine and engine speeds [rad/s] at the start of a run:
-    the engine at idle or at the turbine's speed, whichever is higher."""
+def initial_state(m, p, opts, neutral, sched):
+    """Speed [m/s], gear, its overall ratio, turbine and engine speeds [rad/s] at the start of a run
+    (the engine at idle or at the turbine's speed, whichever is higher), and the schedule as the
+    driver steers by it (:func:`simulate.stages.driver_view_mps`) [m/s]."""
     v = opts[O_V0]
     gear = initial_gear(m, p, v, int(opts[O_GEAR0]), neutral)
     G = m.ratio[gear]
     w_t = 0.0 if neutral else G * v / p.rolling_radius_m
-    return v, gear, G, w_t, max(p.idle_speed_rpm / RPM_PER_RADPS, w_t)
+    view = st.driver_view_mps(sched, p.driver_speed_band_mps)
+    return v, gear, G, w_t, max(p.idle_speed_rpm / RPM_PER_RADPS, w_t), view
 
 
 @njit(cache=True, error_model="numpy")
@@ -245,23 +247,19 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
     n_steps, n_ph, every, acc, trace = allocate(dt, phase_bounds_s, opts)
     brakes_on, neutral, wot_start = opts[O_BRAKES] > 0.5, opts[O_NEUTRAL] > 0.5, opts[O_WOT]
     # ---- state
-    v, gear, G, w_t, w_e = initial_state(m, p, opts, neutral)
+    v, gear, G, w_t, w_e, view = initial_state(m, p, opts, neutral, sched)
     shifting, sat, dfco, lu_pedal_ok, w_e_prev = neutral, False, False, True, w_e
     shift_left = shift_sign = time_in_gear = next_decision = drv_i = gov_i = t_air = cum_fuel = dist = 0.0
     pedal_off = cut_time = tip_mass = a_f = f_drive_prev = lu_frac = lu_ref = a_prev = spin_prev = pump_prev = 0.0
     flare_t0, p_filt, lu_sign, tr_prev, eff_prev, ph = -1e30, p.accessory_load_W, 1.0, 1.0, 0.95, 0
-    tgt1 = target_mps(sched, sched_dt, 0.0)
-    view = st.driver_view_mps(sched, p.driver_speed_band_mps)  # what the driver steers by
-    drv1 = target_mps(view, sched_dt, 0.0)
+    tgt1 = drv1 = target_mps(sched, sched_dt, 0.0)  # the view's ends are the schedule's
 
     for k in range(n_steps):
         t = k * dt
         while ph < n_ph - 1 and t >= phase_bounds_s[ph + 1] - 1e-9:
             ph += 1
-        tgt0 = tgt1
-        tgt1 = target_mps(sched, sched_dt, t + dt)
-        drv0 = drv1
-        drv1 = target_mps(view, sched_dt, t + dt)
+        tgt0, tgt1 = tgt1, target_mps(sched, sched_dt, t + dt)
+        drv0, drv1 = drv1, target_mps(view, sched_dt, t + dt)
         a_tgt = (drv1 - drv0) / dt
         wot = t >= wot_start - 1e-12
         # ---- shift: the oncoming clutch locks at the end of a shift

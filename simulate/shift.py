@@ -150,7 +150,7 @@ def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p
     for j in range(ng):
         n = gear_engine_speed_rpm(ratio, p, j, speed_mps)
         w = n / RPM_PER_RADPS
-        tq = engine_power_W / w
+        tq = engine_power_W / w if w > 0.0 else (0.0 if engine_power_W <= 0.0 else math.inf)
         t_max = interp1(e_n, e_tmax, n)
         if j == gear:
             cur_able = tq <= t_max
