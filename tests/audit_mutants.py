@@ -26,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import simfixtures as fx  # noqa: E402
 from simulate import audit, core, inputs, results  # noqa: E402
 from simulate import stages as st  # noqa: E402
+from simulate.errors import SimulationError  # noqa: E402
 from simulate.params import SimulationParameters  # noqa: E402
 
 MPH = 0.44704
@@ -187,8 +188,12 @@ def run_mutant(name: str, derived_dir: str | Path) -> dict:
             # refused at the core's entry; run it past the guard too, to see what the audit alone catches
             guard = ["step_guard"]
             with _guard_bypassed():
-                run = results.simulate_run(model, sdt, sched, bounds, test_weight="heavy", cycle="mutant",
-                                           reference=ref)
+                try:
+                    run = results.simulate_run(model, sdt, sched, bounds, test_weight="heavy", cycle="mutant",
+                                               reference=ref)
+                except SimulationError:
+                    # the run's own divergence check stops it (engine stalled or state non-finite)
+                    return {"caught_by": guard + ["diverged"], "figures": {}}
     names, figures = caught_by(run)
     return {"caught_by": guard + names, "figures": figures}
 

@@ -35,8 +35,12 @@ EXPECTED = {
     "aero_work_start_speed": {"recompute:road_load_C_J"},
     "shift_engagement_loss_dropped": {"recompute:shift_clutch_loss_J"},
     "pump_loss_other_shaft": {"recompute:pump_loss_J"},
-    "step_1s": {"step_guard", "fuel_side", "invariant:engine_speed_above_cap"},
+    "step_1s": {"step_guard"},
 }
+#: mutant -> checks of which at least one must catch it once its first catch is bypassed (a 1 s step
+#: run past the step guard is numerically chaotic: it either completes and fails the audit, or the
+#: run's own divergence check stops it)
+EXPECTED_PAST_GUARD = {"step_1s": {"fuel_side", "invariant:engine_speed_above_cap", "diverged"}}
 
 
 @pytest.fixture(scope="module")
@@ -62,6 +66,8 @@ def test_baseline_passes_every_check(outcomes):
 def test_mutant_is_caught(outcomes, mutant):
     caught = set(outcomes[mutant]["caught_by"])
     assert EXPECTED[mutant] <= caught, f"{mutant}: caught by {sorted(caught)}"
+    if mutant in EXPECTED_PAST_GUARD:
+        assert EXPECTED_PAST_GUARD[mutant] & caught, f"{mutant} past its guard: caught by {sorted(caught)}"
 
 
 def test_physics_mutants_close_their_ledger(outcomes):
