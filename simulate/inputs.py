@@ -162,6 +162,15 @@ class Model(NamedTuple):
     scalars: Scalars       # see simulate.scalars.SCALARS
 
 
+#: the rank of each array of a :class:`Model` (all float64, C-ordered): with the scalars' types, all
+#: numba compiles the core for (``simulate.compiled`` compiles it ahead of any vehicle from these)
+MODEL_NDIM = {
+    "e_n": 1, "e_t": 1, "e_fuel": 2, "e_tmax": 1, "e_tmot": 1, "c_sr": 1, "c_k": 1, "c_tr": 1, "ratio": 1,
+    "ef_n": 1, "ef_t": 1, "ef": 3, "sp_p": 1, "sp_n": 1, "sp": 3, "pu_p": 1, "pu_n": 1, "pu": 2,
+    "lp_t": 2, "lp_p": 2, "lp_len": 1, "su_p": 2, "su_v": 2, "su_len": 1, "sd_p": 2, "sd_v": 2, "sd_len": 1,
+}
+
+
 def _f(x) -> np.ndarray:
     # always a fresh, writable, C-ordered float64 array: numba types read-only arrays apart,
     # and a second array type means a second compile of the whole core

@@ -9,6 +9,27 @@ SIMULATE_CODE = ["simulate/__init__.py", "simulate/errors.py", "simulate/params.
                  "workflow/scripts/simulate_vehicle.py"]
 
 
+# numba's machine code for the step loop depends only on these sources (simulate.compiled): the
+# first job of a build compiles it, beside the derivation jobs, and the simulate and study jobs,
+# which take its stamp as an input, load the cache rather than compile (docs/architecture.md)
+JIT_CODE = ["simulate/core.py", "simulate/stages.py", "simulate/shift.py", "simulate/lookup.py",
+            "simulate/scalars.py", "simulate/params.py", "simulate/inputs.py", "simulate/errors.py",
+            "simulate/files.py", "simulate/compiled.py"]
+COMPILED = "build/simulator_compiled.json"
+
+
+rule simulator_compile:
+    input:
+        code=JIT_CODE + ["pipeline/workflow.py", "pipeline/errors.py", "workflow/scripts/simulator_compile.py"],
+    output:
+        stamp=COMPILED,
+    priority: 100
+    log:
+        "logs/simulator_compile.log",
+    script:
+        "../scripts/simulator_compile.py"
+
+
 # ---- the contract between pipeline and simulator: everything the simulator reads is in derived/
 
 
@@ -81,6 +102,7 @@ for _v in VEHICLES:
             test_results=f"derived/{_v}/test_results.csv",
             cycles=[cycle_csv(_v, c) for c in _cycles],
             code=code(*SIMULATE_CODE),
+            compiled=COMPILED,
         output:
             results=f"reports/{_v}/results.csv",
             audit=f"reports/{_v}/audit.csv",

@@ -43,6 +43,7 @@ rule study_batch:
         unpack(study_inputs),
         study="studies/{study}.yaml",
         code=code(*SWEEP_CODE, "workflow/scripts/study_batch.py"),
+        compiled=COMPILED,
     output:
         csv="reports/studies/{study}/batches/{batch}.csv",
     params:
