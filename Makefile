@@ -39,9 +39,11 @@ check: $(BIN)/.installed
 bench: $(BIN)/.installed
 	$(BIN)/python -m simulate bench $(VEHICLE)
 
+# STUDY=bench10000 for the scale benchmark (10,000 variants x 4 cycles)
+STUDY ?= bench1000
 bench-sweep: $(BIN)/.installed
-	rm -rf reports/studies/bench1000
-	time $(BIN)/snakemake --cores 2 reports/studies/bench1000/summary.html $(SNAKE_CONFIG)
+	rm -rf reports/studies/$(STUDY)
+	time $(BIN)/snakemake --cores 2 reports/studies/$(STUDY)/summary.html $(SNAKE_CONFIG)
 
 bench-pipeline:
 	bash bench/pipeline.sh $(CYCLES_MIRROR)

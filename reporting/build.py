@@ -219,6 +219,42 @@ def key_numbers(name: str, engine_attrs: Mapping, vehicle: Mapping, tc_attrs: Ma
     return []
 
 
+def _run_entry(item: tuple[str, Path, pd.DataFrame | None]) -> dict:
+    """One run's section: its trace panel and fuel histograms (PNG data URIs) and its notes."""
+    import xarray as xr
+
+    key, path, meas = item
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        ds = ds.load()
+    return {
+        "key": key,
+        "title": ds.attrs.get("title", key),
+        "panel": F.png_data_uri(F.trace_panel(ds, ds.attrs.get("title", key), meas)),
+        "hist": F.png_data_uri(F.fuel_histograms(ds, ds.attrs.get("title", key))),
+        "has_measured": meas is not None,
+        "notes": {k: v for k, v in ds.attrs.items() if k.endswith(("_g", "_pct", "_s"))},
+    }
+
+
+def run_figures(traces: Mapping[str, Path], measured_traces: Mapping[str, pd.DataFrame] | None,
+                workers: int = 1) -> list[dict]:
+    """The runs' sections in the order of ``traces``, drawn by ``workers`` processes.
+
+    Drawing is most of the report's time (two figures per run); each figure is
+    drawn whole by one process from the same code and settings, so its PNG
+    bytes do not depend on ``workers``. Workers are forked (the figure modules
+    are already imported); where fork is unavailable the figures are drawn here.
+    """
+    import multiprocessing
+
+    items = [(key, Path(path), (measured_traces or {}).get(key)) for key, path in traces.items()]
+    n = min(int(workers), len(items))
+    if n < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        return [_run_entry(item) for item in items]
+    with multiprocessing.get_context("fork").Pool(n) as pool:
+        return pool.map(_run_entry, items, chunksize=1)
+
+
 def build_report(
     *,
     vehicle: str,
@@ -241,6 +277,7 @@ def build_report(
     measured_csv: Path | None = None,
     reference_csv: Path | None = None,
     test_weight_lb: Mapping[str, float] | None = None,
+    workers: int = 1,
 ) -> str:
     """Render the report; returns the HTML text (see the module docstring).
 
@@ -248,10 +285,9 @@ def build_report(
     its role; ``None``: no calibration declared, every measured phase is
     validation), ``reference_csv`` is ``derived/<v>/reference_models.csv``
     (optional) and ``test_weight_lb`` the equivalent test weight of each test
-    weight [lb], shown beside its name.
+    weight [lb], shown beside its name. ``workers`` processes draw the runs' figures
+    (:func:`run_figures`).
     """
-    import xarray as xr
-
     results = pd.read_csv(results_csv)
     audit = pd.read_csv(audit_csv)
     perf = pd.read_csv(performance_csv) if performance_csv and Path(performance_csv).is_file() else None
@@ -275,19 +311,7 @@ def build_report(
                    "city": _fmt(r.city_mpg), "highway": _fmt(r.highway_mpg), "combined": _fmt(r.combined_mpg)}
                   for r in labels.itertuples()]
 
-    runs = []
-    for key, path in traces.items():
-        with xr.open_dataset(path, engine="netcdf4") as ds:
-            ds = ds.load()
-        meas = (measured_traces or {}).get(key)
-        runs.append({
-            "key": key,
-            "title": ds.attrs.get("title", key),
-            "panel": F.png_data_uri(F.trace_panel(ds, ds.attrs.get("title", key), meas)),
-            "hist": F.png_data_uri(F.fuel_histograms(ds, ds.attrs.get("title", key))),
-            "has_measured": meas is not None,
-            "notes": {k: v for k, v in ds.attrs.items() if k.endswith(("_g", "_pct", "_s"))},
-        })
+    runs = run_figures(traces, measured_traces, workers)
 
     cols, arows, energy = audit_tables(audit)
     closure = audit["energy_conservation_pct"].to_numpy(float) if "energy_conservation_pct" in audit else np.array([])

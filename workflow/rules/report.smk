@@ -45,6 +45,8 @@ rule report:
                   "workflow/scripts/report.py"),
     output:
         html="reports/{vehicle}.html",
+    # the runs' figures are drawn in parallel (reporting.build.run_figures); bytes do not depend on it
+    threads: 2
     params:
         band_pct=WORKFLOW_CONFIG.report.band_pct,
         figure_names=REPORT_FIGURES,
