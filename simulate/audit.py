@@ -118,18 +118,18 @@ class EngineReference:
 
 def read_engine_reference(path: str | Path) -> EngineReference:
     """Read the fuel map and torque curves of ``engine.nc`` for the audit."""
-    import xarray as xr
+    from simulate.inputs import _read_netcdf, _var
 
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        try:
-            fuel = ds["fuel_g_per_s"].transpose("speed_rpm", "torque_Nm").values.astype(float)
-            ref = EngineReference(str(path), ds["speed_rpm"].values.astype(float), ds["torque_Nm"].values.astype(float),
-                                  fuel, ds["max_torque_Nm"].values.astype(float),
-                                  ds["motoring_torque_Nm"].values.astype(float))
-        except (KeyError, ValueError) as exc:
-            raise InputError(path, "fuel_g_per_s(speed_rpm, torque_Nm), max_torque_Nm and motoring_torque_Nm",
-                             found=str(exc)) from exc
-    return ref
+    ds = _read_netcdf(path)
+    try:
+        fuel = _var(ds, path, "fuel_g_per_s", ("speed_rpm", "torque_Nm")).values.astype(float)
+        v = {name: ds.variables[name].values.astype(float)
+             for name in ("speed_rpm", "torque_Nm", "max_torque_Nm", "motoring_torque_Nm")}
+    except (KeyError, ValueError, InputError) as exc:
+        raise InputError(path, "fuel_g_per_s(speed_rpm, torque_Nm), max_torque_Nm and motoring_torque_Nm",
+                         found=str(exc)) from exc
+    return EngineReference(str(path), v["speed_rpm"], v["torque_Nm"], fuel, v["max_torque_Nm"],
+                           v["motoring_torque_Nm"])
 
 
 def bilinear(x_grid, y_grid, table, x, y):

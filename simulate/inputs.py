@@ -213,27 +213,77 @@ def _refuse(file, name, values, bad, expected, *coords):
     raise InputError(file, expected, column=name, found=f"{float(np.asarray(values)[at]):g} at {where}")
 
 
-def _var(ds, file, name, dims):
-    if name not in ds:
+class _Table(NamedTuple):
+    """One netCDF variable as read: its dimension names and its values (CF-decoded)."""
+
+    dims: tuple[str, ...]
+    values: np.ndarray
+
+
+class _NetCDF(NamedTuple):
+    """A netCDF file's variables (coordinates included) and global attributes."""
+
+    variables: dict[str, _Table]
+    coords: frozenset
+    attrs: dict
+
+
+def _read_netcdf(path) -> _NetCDF:
+    """Every variable and global attribute of a netCDF file, read with the netCDF4 library.
+
+    Values are decoded as xarray's ``open_dataset`` decodes them for the
+    pipeline's files: ``_FillValue`` (and ``missing_value``) to NaN, then
+    ``scale_factor`` and ``add_offset``. The coordinates are the variables
+    named after a dimension. (xarray itself, and the pandas it loads, cost a
+    new process about 0.2 s: more than reading all three tables.)
+    """
+    import netCDF4
+
+    try:
+        ds = netCDF4.Dataset(path, "r")
+    except OSError as exc:
+        raise InputError(path, "a readable netCDF-4 file (run the pipeline rules first)", found=str(exc)) from exc
+    with ds:
+        variables = {}
+        for name, var in ds.variables.items():
+            var.set_auto_maskandscale(True)
+            vals = var[...]
+            if np.ma.isMaskedArray(vals):
+                vals = vals.filled(np.nan) if vals.dtype.kind == "f" else np.ma.getdata(vals)
+            variables[name] = _Table(tuple(var.dimensions), np.asarray(vals))
+        coords = frozenset(name for name in variables if name in ds.dimensions)
+        attrs = {k: ds.getncattr(k) for k in ds.ncattrs()}
+    return _NetCDF(variables, coords, attrs)
+
+
+def _var(ds: _NetCDF, file, name, dims) -> _Table:
+    if name not in ds.variables:
         raise InputError(file, f"a variable '{name}{tuple(dims)}'", column=name)
-    da = ds[name]
+    da = ds.variables[name]
     if set(da.dims) != set(dims):
         raise InputError(file, f"'{name}' with dimensions {tuple(dims)}", column=name, found=tuple(da.dims))
-    return da.transpose(*dims)
+    return _Table(tuple(dims), np.transpose(da.values, [da.dims.index(d) for d in dims]))
 
 
-def _at_temperature(da, temp_C: float):
-    """Linear interpolation in ``oil_temp_C``, held constant outside the tested range."""
-    temps = np.asarray(da["oil_temp_C"].values, dtype=float)
+def _coord(ds: _NetCDF, file, name) -> np.ndarray:
+    if name not in ds.coords:
+        raise InputError(file, f"a coordinate '{name}'", column=name)
+    return ds.variables[name].values
+
+
+def _at_temperature(da: _Table, temps, temp_C: float):
+    """Linear interpolation in ``oil_temp_C`` (values ``temps``), held constant outside the tested range."""
+    temps = np.asarray(temps, dtype=float)
+    axis = da.dims.index("oil_temp_C")
     if temps.size == 1:
-        return da.isel(oil_temp_C=0).values
+        return np.take(da.values, 0, axis=axis)
     order = np.argsort(temps)
     temps = temps[order]
-    vals = np.asarray(da.values)[:, order] if da.dims[0] != "oil_temp_C" else np.asarray(da.values)[order]
+    vals = np.asarray(da.values)[:, order] if axis != 0 else np.asarray(da.values)[order]
     t = min(max(temp_C, temps[0]), temps[-1])
     i = int(np.clip(np.searchsorted(temps, t) - 1, 0, temps.size - 2))
     w = (t - temps[i]) / (temps[i + 1] - temps[i])
-    if da.dims[0] == "oil_temp_C":
+    if axis == 0:
         return (1 - w) * vals[i] + w * vals[i + 1]
     return (1 - w) * vals[:, i] + w * vals[:, i + 1]
 
@@ -265,16 +315,9 @@ def _padded_curves(file, table: Mapping, keys: Sequence[str], xkey: str, ykey: s
 
 def read_engine(path: str | Path) -> dict[str, np.ndarray]:
     """Engine tables from ``engine.nc`` as arrays (see :class:`Model`)."""
-    import xarray as xr
-
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ds.load()
-    e_n = _grid(path, "speed_rpm", ds["speed_rpm"].values) if "speed_rpm" in ds.coords else None
-    if e_n is None:
-        raise InputError(path, "a coordinate 'speed_rpm'", column="speed_rpm")
-    if "torque_Nm" not in ds.coords:
-        raise InputError(path, "a coordinate 'torque_Nm'", column="torque_Nm")
-    e_t = _grid(path, "torque_Nm", ds["torque_Nm"].values)
+    ds = _read_netcdf(path)
+    e_n = _grid(path, "speed_rpm", _coord(ds, path, "speed_rpm"))
+    e_t = _grid(path, "torque_Nm", _coord(ds, path, "torque_Nm"))
     fuel = _finite(path, "fuel_g_per_s", _var(ds, path, "fuel_g_per_s", ("speed_rpm", "torque_Nm")).values)
     _refuse(path, "fuel_g_per_s", fuel, fuel < 0, "fuel_g_per_s >= 0 (a negative fuel rate creates fuel energy)",
             ("speed_rpm", e_n), ("torque_Nm", e_t))
@@ -289,13 +332,10 @@ def read_engine(path: str | Path) -> dict[str, np.ndarray]:
 
 def read_converter(path: str | Path) -> dict[str, np.ndarray]:
     """Converter K [rpm/sqrt(Nm)] and torque ratio on the speed-ratio grid."""
-    import xarray as xr
-
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ds.load()
+    ds = _read_netcdf(path)
     if "speed_ratio" not in ds.coords:
         raise InputError(path, "a coordinate 'speed_ratio' (0..2)", column="speed_ratio")
-    sr = _grid(path, "speed_ratio", ds["speed_ratio"].values)
+    sr = _grid(path, "speed_ratio", ds.variables["speed_ratio"].values)
     if "stall_k_factor" not in ds.attrs:
         raise InputError(path, "a global attribute 'stall_k_factor' [rpm/sqrt(Nm)]", column="stall_k_factor")
     k = _finite(path, "k_factor_norm", _var(ds, path, "k_factor_norm", ("speed_ratio",)).values)
@@ -316,33 +356,31 @@ def read_converter(path: str | Path) -> dict[str, np.ndarray]:
 
 def read_transmission(path: str | Path, n_gears: int, oil_temp_C: float) -> dict[str, np.ndarray]:
     """Gear efficiency, spin and pump loss at one oil temperature."""
-    import xarray as xr
-
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ds.load()
+    ds = _read_netcdf(path)
     eff_da = _var(ds, path, "gear_efficiency", ("gear", "oil_temp_C", "input_speed_rpm", "input_torque_Nm"))
     spin_da = _var(ds, path, "spin_loss_Nm", ("gear", "oil_temp_C", "line_pressure_bar", "input_speed_rpm"))
     pump_da = _var(ds, path, "pump_loss_Nm", ("oil_temp_C", "line_pressure_bar", "input_speed_rpm"))
-    gears = np.asarray(ds["gear"].values).astype(int).tolist()
+    c = {name: _coord(ds, path, name) for name in ("gear", "oil_temp_C", "input_speed_rpm", "input_torque_Nm",
+                                                   "line_pressure_bar")}
+    gears = np.asarray(c["gear"]).astype(int).tolist()
     if gears != list(range(1, n_gears + 1)):
         raise InputError(path, f"gears 1..{n_gears} (as many as vehicle.yaml's gear_ratios)", column="gear", found=gears)
-    raw = _finite(path, "gear_efficiency", eff_da.transpose("gear", "oil_temp_C", "input_speed_rpm",
-                                                            "input_torque_Nm").values)
+    raw = _finite(path, "gear_efficiency", eff_da.values)
     _refuse(path, "gear_efficiency", raw, (raw <= 0) | (raw > 1), "gear_efficiency in (0, 1]",
-            ("gear", eff_da["gear"].values), ("oil_temp_C", eff_da["oil_temp_C"].values),
-            ("input_speed_rpm", eff_da["input_speed_rpm"].values), ("input_torque_Nm", eff_da["input_torque_Nm"].values))
-    ef = _finite(path, "gear_efficiency", _at_temperature(eff_da, oil_temp_C))
-    sp = _finite(path, "spin_loss_Nm", _at_temperature(spin_da, oil_temp_C))
-    pu = _finite(path, "pump_loss_Nm", _at_temperature(pump_da, oil_temp_C))
+            ("gear", c["gear"]), ("oil_temp_C", c["oil_temp_C"]),
+            ("input_speed_rpm", c["input_speed_rpm"]), ("input_torque_Nm", c["input_torque_Nm"]))
+    ef = _finite(path, "gear_efficiency", _at_temperature(eff_da, c["oil_temp_C"], oil_temp_C))
+    sp = _finite(path, "spin_loss_Nm", _at_temperature(spin_da, c["oil_temp_C"], oil_temp_C))
+    pu = _finite(path, "pump_loss_Nm", _at_temperature(pump_da, c["oil_temp_C"], oil_temp_C))
     return {
-        "ef_n": _grid(path, "input_speed_rpm", eff_da["input_speed_rpm"].values),
-        "ef_t": _grid(path, "input_torque_Nm", eff_da["input_torque_Nm"].values),
+        "ef_n": _grid(path, "input_speed_rpm", c["input_speed_rpm"]),
+        "ef_t": _grid(path, "input_torque_Nm", c["input_torque_Nm"]),
         "ef": _f(ef),
-        "sp_p": _grid(path, "line_pressure_bar", spin_da["line_pressure_bar"].values),
-        "sp_n": _grid(path, "input_speed_rpm", spin_da["input_speed_rpm"].values),
+        "sp_p": _grid(path, "line_pressure_bar", c["line_pressure_bar"]),
+        "sp_n": _grid(path, "input_speed_rpm", c["input_speed_rpm"]),
         "sp": _f(sp),
-        "pu_p": _grid(path, "line_pressure_bar", pump_da["line_pressure_bar"].values),
-        "pu_n": _grid(path, "input_speed_rpm", pump_da["input_speed_rpm"].values),
+        "pu_p": _grid(path, "line_pressure_bar", c["line_pressure_bar"]),
+        "pu_n": _grid(path, "input_speed_rpm", c["input_speed_rpm"]),
         "pu": _f(pu),
     }
 
