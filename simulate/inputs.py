@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-import pandas as pd
 
 from simulate.errors import InputError, SimulationError
 from simulate.params import SimulationParameters
@@ -582,6 +581,8 @@ def read_cycle(path: str | Path) -> tuple[float, np.ndarray]:
     speed_mps : ndarray
         Target speed at ``0, step_s, 2·step_s, ...`` [m/s].
     """
+    import pandas as pd  # here, not at the top: compiling the loop (simulate.compiled) needs no pandas
+
     path = Path(path)
     try:
         df = pd.read_csv(path)
@@ -628,6 +629,8 @@ def read_targets(path: str | Path) -> dict[tuple[str, str], tuple[str, float, np
         A column is missing, a value is not a finite number, or a target's
         rows are not one uniformly stepped trace from 0 s.
     """
+    import pandas as pd
+
     path = Path(path)
     try:
         df = pd.read_csv(path, dtype={"test_weight": str, "cycle": str, "test_id": str})
