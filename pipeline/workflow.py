@@ -7,6 +7,9 @@ Every script ends in ``run(snakemake, main)``: the log goes to the rule's
 message (no traceback into numpy), so the user sees which file, column and
 line to fix.
 
+Each job's log ends with its time (the rule's work, wall; the process's CPU, imports
+included): where a build's time goes, without a benchmark file per rule.
+
 Each file is written atomically (:mod:`pipeline.provenance`), and a job that
 fails or is interrupted (Ctrl-C, SIGTERM from a scheduler) removes every
 output it had already written, so a derived file never stands without its
@@ -18,6 +21,7 @@ from __future__ import annotations
 import logging
 import signal
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -50,6 +54,7 @@ def run(smk, main: Callable[[object], None]) -> None:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s", handlers=handlers,
                         force=True)
     signal.signal(signal.SIGTERM, _on_sigterm)
+    t0 = time.perf_counter()
     try:
         main(smk)
     except (KitError, PipelineError, InputError, SimulationError) as e:
@@ -59,3 +64,7 @@ def run(smk, main: Callable[[object], None]) -> None:
     except BaseException:
         _remove_outputs(smk)
         raise
+    if log_path is not None:  # where a build's time goes: in each job's log, not on the console
+        with open(log_path, "a", encoding="utf-8") as f:
+            f.write(f"job time: {time.perf_counter() - t0:.2f} s in the rule's work, "
+                    f"{time.process_time():.2f} s CPU in this process (imports included)\n")
