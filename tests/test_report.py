@@ -112,6 +112,22 @@ def test_report_is_deterministic(tmp_path):
     assert a.replace(str(tmp_path / "a"), "X") == b.replace(str(tmp_path / "b"), "X")
 
 
+def test_report_is_the_same_drawn_by_two_workers(tmp_path):
+    """reporting.build.run_figures: three runs drawn by two forked workers give the one-process page."""
+    out = stage_outputs(tmp_path)
+    src = out["traces"]["heavy_udds"]
+    with xr.open_dataset(src, engine="netcdf4") as ds:
+        ds = ds.load()
+    for i, key in enumerate(("heavy_hwfet", "light_udds"), start=1):
+        path = tmp_path / "traces" / f"{key}.nc"
+        ds.assign(speed_mps=ds["speed_mps"] * (1 - 0.1 * i)).assign_attrs(title=key).to_netcdf(path, engine="netcdf4")
+        out["traces"][key] = path
+    one = build_report(**out, workers=1)
+    two = build_report(**out, workers=2)
+    assert one.count("data:image/png;base64,") >= 6
+    assert one == two
+
+
 def chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser")
 
