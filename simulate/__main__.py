@@ -4,16 +4,16 @@
 (``simulation.json`` names them; the pipeline makes every file the simulator
 reads) and prints the results and the energy closure (``--write`` also writes
 ``reports/<vehicle>/`` as the workflow would, without provenance).
-``bench`` prints, per cycle, milliseconds per run at the kit's step: warm (in
-this process, after a first run) and cold (a new process, imports included).
+``bench`` prints, per test weight and cycle, milliseconds per run at the kit's step: warm
+(in this process, after a first run: min and median, with and without the audit's checks,
+and with the run's tables), cold (a new process, imports included) and steps per second;
+``--json`` prints the same figures as JSON.
 ``diagnose`` prints what a road test and a calibration engineer would measure
 (``simulate.diagnostics``: 0-60 / 30-50 / 50-70 mph, fuel cut-off coverage,
 shifts against the kit's table, pump loss at a stop, cruise torque swing,
 engine speed against its cap; ``--json`` for the full record).
 ``convergence`` prints each phase's fuel at the kit's step and at half of it
 against a reference 16 times finer.
-``bench`` records every step as ``results.simulate_run`` does, and times the post-run audit
-(``simulate.audit.check_run``, engine.nc read included).
 """
 
 from __future__ import annotations
@@ -115,65 +115,94 @@ def cmd_convergence(args) -> int:
     return 0
 
 
-def _one_run_ms(args, cycle: str, repeats: int) -> tuple[float, list[float]]:
-    """First-run time and the warm times of ``repeats`` further runs [ms]."""
+def _bench_run(setup, params, derived, args, tw: str, cycle: str, repeats: int) -> dict:
+    """Times of one (test weight, cycle) in this process [ms]: the first run, then ``repeats`` warm ones.
+
+    ``loop``: :func:`simulate.core.run_audited`, the compiled loop with the audit's checks of every
+    step, as the workflow runs it; ``unaudited``: :func:`simulate.core.run`; ``simulate_run``:
+    :func:`simulate.results.simulate_run`, the loop and the run's tables with the audit's columns.
+    """
     import numpy as np
-    import pandas as pd
 
     from simulate import audit, core, inputs, results
 
-    setup, params, derived = _setup(args)
-    tw = args.test_weight[0] if args.test_weight else next(iter(setup.test_weights))
     model = derived.model(setup, tw, params)
-    path = results.cycle_path(setup, cycle, _cycles_dir(args))
-    sdt, sched = inputs.read_cycle(path)
+    sdt, sched = inputs.read_cycle(results.cycle_path(setup, cycle, _cycles_dir(args)))
     bounds = np.asarray(setup.cycles[cycle], dtype=float)
-    opts = core.default_options(trace_every=1)
-    t0 = time.perf_counter()
-    acc, fine = core.run(model, sched, sdt, bounds, opts)
-    first = (time.perf_counter() - t0) * 1e3
-    warm = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        core.run(model, sched, sdt, bounds, opts)
-        warm.append((time.perf_counter() - t0) * 1e3)
-    t0 = time.perf_counter()
     ref = audit.read_engine_reference(derived.files["engine"])
-    fine_df = pd.DataFrame(fine, columns=list(core.TRACE_NAMES))
-    seg = np.clip(np.searchsorted(bounds, fine_df["time_s"].to_numpy() + 1e-9, side="right") - 1, 0, bounds.size - 2)
-    acc_df = pd.DataFrame(acc, columns=list(core.ACC_NAMES), index=range(1, acc.shape[0] + 1))
-    audit.check_run(fine_df, acc_df, model.scalars, ref, seg + 1)
-    audit_ms = (time.perf_counter() - t0) * 1e3
-    return first, warm, audit_ms
+    arrays = ref.arrays
+    opts = core.default_options(trace_every=max(1, round(0.1 / model.scalars.step_s)))
+
+    def timed(fn) -> list[float]:
+        out = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            fn()
+            out.append((time.perf_counter() - t0) * 1e3)
+        return out
+
+    t0 = time.perf_counter()
+    core.run_audited(model, arrays, sched, sdt, bounds, opts)
+    first = (time.perf_counter() - t0) * 1e3
+    loop = timed(lambda: core.run_audited(model, arrays, sched, sdt, bounds, opts))
+    bare = timed(lambda: core.run(model, sched, sdt, bounds, opts))
+    whole = timed(lambda: results.simulate_run(model, sdt, sched, bounds, test_weight=tw, cycle=cycle,
+                                               segment_phases=setup.segment_phases.get(cycle), reference=ref))
+    steps = int(round(bounds[-1] / model.scalars.step_s))
+    return {"test_weight": tw, "cycle": cycle, "steps": steps, "first_ms": first,
+            "warm_min_ms": min(loop), "warm_median_ms": statistics.median(loop),
+            "steps_per_s": steps / (min(loop) * 1e-3),
+            "unaudited_warm_min_ms": min(bare), "unaudited_warm_median_ms": statistics.median(bare),
+            "simulate_run_warm_min_ms": min(whole), "simulate_run_warm_median_ms": statistics.median(whole)}
 
 
 def cmd_cold(args) -> int:
-    """One run in this fresh process; prints nothing (the parent times the process)."""
-    _one_run_ms(args, args.cycle[0], 0)
+    """One audited run in this fresh process; prints nothing (the parent times the process)."""
+    setup, params, derived = _setup(args)
+    tw = args.test_weight[0] if args.test_weight else next(iter(setup.test_weights))
+    _bench_run(setup, params, derived, args, tw, args.cycle[0], 0)
     return 0
 
 
-def cmd_bench(args) -> int:
-    from simulate import inputs
+def _cold_ms(args, tw: str, cycle: str) -> float:
+    """A new process running one audited run, imports and cache loading included [ms]."""
+    cmd = [sys.executable, "-m", "simulate", "_cold", args.vehicle, "--cycle", cycle, "--root", args.root,
+           "--test-weight", tw]
+    if args.derived:
+        cmd += ["--derived", args.derived]
+    if args.cycles:
+        cmd += ["--cycles", args.cycles]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])})
+    return (time.perf_counter() - t0) * 1e3
 
-    setup, params = inputs.read_setup(_derived_dir(args) / "simulation.json")
-    cycles = args.cycle or list(setup.cycles)
-    print(f"{args.vehicle}: step {params.step_s} s, ms per run "
-          f"(warm: min/median of {args.repeats} after a first run; cold: new process, imports included)")
-    print(f"{'cycle':8s} {'warm_min':>9s} {'warm_med':>9s} {'cold':>9s} {'first':>9s} {'audit':>9s}")
-    for cyc in cycles:
-        first, warm, audit_ms = _one_run_ms(args, cyc, args.repeats)
-        cmd = [sys.executable, "-m", "simulate", "_cold", args.vehicle, "--cycle", cyc, "--root", args.root]
-        if args.derived:
-            cmd += ["--derived", args.derived]
-        if args.cycles:
-            cmd += ["--cycles", args.cycles]
-        if args.test_weight:
-            cmd += ["--test-weight", args.test_weight[0]]
-        t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])})
-        cold = (time.perf_counter() - t0) * 1e3
-        print(f"{cyc:8s} {min(warm):9.1f} {statistics.median(warm):9.1f} {cold:9.1f} {first:9.1f} {audit_ms:9.1f}")
+
+def cmd_bench(args) -> int:
+    import json
+
+    setup, params, derived = _setup(args)
+    weights = [tw for tw in setup.test_weights if not args.test_weight or tw in args.test_weight]
+    rows = []
+    for tw in weights:
+        for cyc in setup.test_weights[tw][1]:
+            if args.cycle and cyc not in args.cycle:
+                continue
+            row = _bench_run(setup, params, derived, args, tw, cyc, args.repeats)
+            row["cold_ms"] = _cold_ms(args, tw, cyc) if not args.no_cold else None
+            rows.append(row)
+    if args.json:
+        print(json.dumps({"vehicle": args.vehicle, "step_s": params.step_s, "repeats": args.repeats,
+                          "load_average": list(os.getloadavg()), "cpus": os.cpu_count(), "runs": rows}, indent=1))
+        return 0
+    print(f"{args.vehicle}: step {params.step_s} s, ms per run (warm: min/median of {args.repeats} after a first "
+          "run, the loop with the audit's checks; bare: without them; run: with the tables; cold: new process)")
+    print(f"{'weight':8s} {'cycle':8s} {'warm_min':>9s} {'warm_med':>9s} {'bare_min':>9s} {'run_med':>9s} "
+          f"{'cold':>9s} {'first':>9s} {'Msteps/s':>9s}")
+    for r in rows:
+        cold = f"{r['cold_ms']:9.1f}" if r["cold_ms"] is not None else f"{'-':>9s}"
+        print(f"{r['test_weight']:8s} {r['cycle']:8s} {r['warm_min_ms']:9.2f} {r['warm_median_ms']:9.2f} "
+              f"{r['unaudited_warm_min_ms']:9.2f} {r['simulate_run_warm_median_ms']:9.2f} {cold} "
+              f"{r['first_ms']:9.1f} {r['steps_per_s'] / 1e6:9.2f}")
     return 0
 
 
@@ -198,6 +227,8 @@ def main(argv=None) -> int:
             p.add_argument("--write", action="store_true", help="also write reports/<vehicle>/")
         if name == "bench":
             p.add_argument("--repeats", type=int, default=10)
+            p.add_argument("--json", action="store_true", help="print the figures as JSON")
+            p.add_argument("--no-cold", action="store_true", help="skip the new-process runs")
         if name == "diagnose":
             p.add_argument("--json", action="store_true", help="print the full record as JSON")
             p.add_argument("--hunt-window-s", type=float, default=5.0,

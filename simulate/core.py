@@ -53,6 +53,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from simulate import audit_loop as al
 from simulate import stages as st
 from simulate.params import STEP_S_RANGE
 from simulate.lookup import at, at2, bilinear, bilinear3, interp1_row, locate, slope
@@ -74,19 +75,6 @@ TRACE_NAMES = (
 )
 (T_TIME, T_TGT, T_V, T_NE, T_NT, T_GEAR, T_SLIP, T_TE, T_TTB, T_TOUT, T_LOCK, T_FMAP, T_FTOT,
  T_CUM, T_PEDAL, T_BRAKE, T_LP, T_DIST, T_CUT, T_PDEM) = range(len(TRACE_NAMES))
-N_BASE_TRACE = len(TRACE_NAMES)
-#: channels of the post-run audit (``simulate.audit``), appended after the traced ones: values of
-#: the step as the loop applied them (shaft speeds in rad/s at the start and end of the step);
-#: they never reach ``traces/*.nc`` (the fuel cut is the traced ``fuel_cut``)
-AUDIT_TRACE_NAMES = (
-    "speed_end_mps", "engine_speed_radps", "engine_speed_end_radps", "turbine_speed_radps",
-    "turbine_speed_end_radps", "overall_ratio", "in_gear", "shifting",
-    "accessory_torque_Nm", "impeller_torque_Nm", "lockup_clutch_torque_Nm", "shift_clutch_torque_Nm",
-    "gear_input_torque_Nm", "spin_torque_Nm", "pump_torque_Nm", "gear_efficiency",
-    "road_load_A_N", "road_load_B_N", "road_load_C_N", "fuel_accel_g_per_s", "fuel_tipin_g_per_s",
-    "impeller_stiffness_Nm_s", "fuel_torque_Nm",
-)
-TRACE_NAMES = TRACE_NAMES + AUDIT_TRACE_NAMES
 N_TRACE = len(TRACE_NAMES)
 
 # ---- run options (opts array) -----------------------------------------------------------
@@ -168,13 +156,6 @@ def record(trace, row, t, tgt0, v, n_e, w_t0, w_e, gear, t_e, t_tb, t_out, locke
 
 
 @njit(cache=True, error_model="numpy")
-def record_audit(trace, row, values):
-    """Write the audit channels of one row (``AUDIT_TRACE_NAMES``, in order) after the traced ones."""
-    for j in range(len(values)):
-        trace[row, N_BASE_TRACE + j] = values[j]
-
-
-@njit(cache=True, error_model="numpy")
 def allocate(dt, phase_bounds_s, opts):
     """Steps, phases, trace interval and the zeroed ledger and trace of a run; refuses a step
     outside ``STEP_S_RANGE`` (a step set directly in the scalars, past the setting's own check)."""
@@ -212,8 +193,31 @@ def decide_gear(m, p, gear, v, p_dem, time_in_gear, w_e, w_t0, w_e_prev, dt):
                        m.sd_len, gear, v, p_dem, time_in_gear, slip_rpm, rise_rpm)
 
 
-@njit(cache=True, error_model="numpy")
+#: the engine.nc reference of an unaudited run (never read: one compiled loop serves both)
+_NO_REFERENCE = (np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.zeros((2, 2)), np.zeros(2), np.zeros(2))
+
+
 def run(m, sched, sched_dt, phase_bounds_s, opts):
+    """Simulate one run without the audit's checks (:func:`loop`); returns ``(acc, trace)``."""
+    chk, prev = al.new_state(phase_bounds_s.shape[0] - 1)
+    acc, trace = loop(m, sched, sched_dt, phase_bounds_s, opts, _NO_REFERENCE, chk, prev, False)
+    return acc, trace
+
+
+def run_audited(m, reference, sched, sched_dt, phase_bounds_s, opts):
+    """Simulate one run with the audit's checks of every step (:func:`simulate.audit_loop.check_step`).
+
+    ``reference`` is ``engine.nc`` as the audit read it, ``(speed_rpm, torque_Nm,
+    fuel_g_per_s(speed, torque), max_torque_Nm, motoring_torque_Nm)`` (C-contiguous float
+    arrays); returns ``(acc, trace, chk)``, ``chk`` the per-segment sums ``audit_loop.CHK_NAMES``.
+    """
+    chk, prev = al.new_state(phase_bounds_s.shape[0] - 1)
+    acc, trace = loop(m, sched, sched_dt, phase_bounds_s, opts, reference, chk, prev, True)
+    return acc, trace, chk
+
+
+@njit(cache=True, error_model="numpy")
+def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     """Simulate one run: the stages of :mod:`simulate.stages` in order, every step.
 
     Parameters
@@ -226,6 +230,8 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
         Phase boundaries [s]; the run lasts until the last one.
     opts : ndarray
         Run options, see :func:`default_options`.
+    ref, chk, prev, audited :
+        The audit's reference, sums and state (:func:`run_audited`); checks only if ``audited``.
 
     Returns
     -------
@@ -338,18 +344,17 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
         f_out = t_out / r
         v1, f_a, f_bb, f_cc, f_b, w_t1 = st.vehicle_step(p, v, t_out, f_b, tied, G, w_t, t_tb, t_cl, t_c, dt)
         # ---- audit
-        f_tot, vm = st.audit_step(acc, ph, p, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G,
-                                  (t_e, t_acc, t_imp, t_tb, t_cl, t_c, t_in, t_spin, t_pump, t_out),
+        torques = (t_e, t_acc, t_imp, t_tb, t_cl, t_c, t_in, t_spin, t_pump, t_out)
+        f_tot, vm = st.audit_step(acc, ph, p, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques,
                                   (f_a, f_bb, f_cc, f_b), (f_map, f_accel, f_tip), tgt1, dfco, locked, dt)
+        if audited:
+            al.check_step(chk, prev, ph, p, ref, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques,
+                          f_a, f_b, eff_prev, k_w, t_fuel, f_map, dfco, dt)
         cum_fuel += f_tot * dt
         dist += vm * dt
         if k % every == 0:
             record(trace, k // every, t, tgt0, v, n_e, w_t0, w_e, gear, t_e, t_tb, t_out, locked, f_map, f_tot,
                    cum_fuel - f_tot * dt, t_cmd, t_max, f_b, lp, dist - vm * dt, dfco, p_dem)
-            record_audit(trace, k // every, (
-                v1, w_e, w_e1, w_t0, w_t1, G, 0.0 if neutral else 1.0, 1.0 if shifting else 0.0,
-                t_acc, t_imp, t_cl, t_c, t_in, t_spin, t_pump, eff_prev,
-                f_a, f_bb, f_cc, f_accel, f_tip, k_w, t_fuel))
         # ---- advance
         a_prev = (v1 - v) / dt
         a_f = st.accel_filter_mps2(p, a_f, a_prev, dt)
@@ -374,11 +379,11 @@ def _invalidate_stale_cache() -> None:
     """
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for name in ("core.py", "stages.py", "shift.py", "lookup.py", "scalars.py", "params.py", "inputs.py"):
+    for name in ("core.py", "stages.py", "audit_loop.py", "shift.py", "lookup.py", "scalars.py", "params.py", "inputs.py"):
         h.update((here / name).read_bytes())
     digest = h.hexdigest()
     try:
-        cache_dir = Path(run._cache._cache_path)
+        cache_dir = Path(loop._cache._cache_path)
     except AttributeError:  # caching unavailable: nothing to invalidate
         return
     marker = cache_dir / "simulate-sources.sha256"
@@ -387,7 +392,7 @@ def _invalidate_stale_cache() -> None:
             return
     except OSError:
         pass
-    for pattern in ("core.*.nb[ic]", "stages.*.nb[ic]", "shift.*.nb[ic]", "lookup.*.nb[ic]"):
+    for pattern in ("core.*.nb[ic]", "stages.*.nb[ic]", "audit_loop.*.nb[ic]", "shift.*.nb[ic]", "lookup.*.nb[ic]"):
         for f in cache_dir.glob(pattern):
             f.unlink(missing_ok=True)
     try:

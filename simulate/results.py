@@ -87,20 +87,19 @@ def simulate_run(model: Model, sched_dt: float, sched_mps: np.ndarray, phases_s:
         The phase of each segment between boundaries (default 1, 2, ...);
         segments of one phase are summed (every accumulator is a sum).
     reference : simulate.audit.EngineReference, optional
-        ``engine.nc`` as the audit reads it: with the default ``opts``, every step is
-        recorded and checked (:func:`simulate.audit.check_run`, ``RunResult.checks``);
-        the trace keeps its 10 Hz rows.
+        ``engine.nc`` as the audit reads it: every step is then checked as the loop takes
+        it (:func:`simulate.core.run_audited`) and the checks become ``RunResult.checks``
+        (:func:`simulate.audit.check_table`).
     """
     bounds = np.array(phases_s, dtype=np.float64, order="C", copy=True)
-    every = 0
     if opts is None:
-        every = max(1, round(0.1 / model.scalars.step_s))
-        opts = core.default_options(trace_every=1 if reference is not None else every)
+        opts = core.default_options(trace_every=max(1, round(0.1 / model.scalars.step_s)))
     sched = np.array(sched_mps, dtype=np.float64, order="C", copy=True)
-    acc, trace = core.run(model, sched, float(sched_dt), bounds, opts)
-    fine = None
-    if reference is not None and every:
-        fine, trace = trace, trace[::every]
+    chk = None
+    if reference is not None:
+        acc, trace, chk = core.run_audited(model, reference.arrays, sched, float(sched_dt), bounds, opts)
+    else:
+        acc, trace = core.run(model, sched, float(sched_dt), bounds, opts)
     n_e = trace[:, core.T_NE]
     n_e = n_e[np.isfinite(n_e)]
     if not np.all(np.isfinite(acc)) or (n_e.size and n_e.min() < 0.25 * model.scalars.idle_speed_rpm):
@@ -116,12 +115,8 @@ def simulate_run(model: Model, sched_dt: float, sched_mps: np.ndarray, phases_s:
     tr = pd.DataFrame(trace, columns=list(core.TRACE_NAMES))
     tr = tr.loc[tr["time_s"].notna()].reset_index(drop=True)
     checks = None
-    if fine is not None:
-        fine_df = pd.DataFrame(fine, columns=list(core.TRACE_NAMES))
-        # the phase of each step as the loop assigns it (core.run: t >= boundary - 1e-9)
-        seg = np.searchsorted(bounds, fine_df["time_s"].to_numpy() + 1e-9, side="right") - 1
-        seg = np.clip(seg, 0, bounds.size - 2)
-        checks = audit.check_run(fine_df, acc_df, model.scalars, reference, np.asarray(list(segment_phases))[seg])
+    if chk is not None:
+        checks = audit.check_table(chk, acc_df, model.scalars, reference, segment_phases)
     return RunResult(test_weight, cycle, tuple(float(b) for b in bounds), acc_df, tr, checks=checks)
 
 

@@ -1,0 +1,288 @@
+"""The audit's per-step checks, run inside the step loop on what the step applied.
+
+:func:`check_step` is called by :func:`simulate.core.run` once a step, after the
+ledger (:func:`simulate.stages.audit_step`) has booked it, with the states at the
+step's two ends and the torques and forces the step applied. It adds to its own
+per-phase sums (``CHK_NAMES``), never reading the ledger:
+
+* every sink recomputed from the states: the torque held over the step times
+  the trapezoid of its shaft's speed samples; road-load forces from the speed
+  sample and the road-load coefficients, not the forces the vehicle stage
+  returned; kinetic energies as differences of the speed samples across steps
+  (so a shift's engagement, a jump of the samples between steps, counts);
+  with each term its rounding magnitude;
+* the fuel side: ``engine.nc``'s fuel at the step's operating point, read
+  from the table the audit loaded from disk (:func:`simulate.audit.read_engine_reference`,
+  not the loop's arrays) with its own lookup (:func:`_bilinear`, not
+  :mod:`simulate.lookup`), the engine's work and the loop's fuel through the map's
+  efficiency there;
+* the invariants, each a counted violating step (and the power created for
+  the energy ones).
+
+The sums are per loop segment; :func:`simulate.audit.check_table` turns them into
+``audit.csv``'s columns. Only numpy and numba here: the loop imports this module.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from simulate.stages import RPM_PER_RADPS
+
+EPS = float(np.finfo(np.float64).eps)
+#: relative tolerance of an invariant: rounding of the products compared (a few ulp) [-]
+INVARIANT_REL_TOL = 1e-9
+#: the shaft whose torque balance carries the transmission's pump loss in the step loop
+#: (``"impeller"``: the pump turns with the converter's impeller hub and is taken from the
+#: engine shaft, :func:`simulate.stages.pump_loss_Nm`; ``"transmission_input"``: the pump torque
+#: as part of the spin loss at the gearbox input, as the loop charged it before). The
+#: recomputation charges the pump at this shaft's speed; a ledger charging it at the other fails.
+PUMP_SHAFT = "impeller"
+PUMP_SHAFTS = ("transmission_input", "impeller")
+_PUMP_ON_ENGINE = PUMP_SHAFT == "impeller"
+
+#: the ledger terms recomputed, in ``audit.csv`` order
+RECOMPUTED = (
+    "engine_positive_work_J", "engine_motoring_work_J", "accessory_J", "converter_loss_J",
+    "lockup_clutch_loss_J", "shift_clutch_loss_J", "gear_loss_J", "spin_loss_J", "pump_loss_J",
+    "road_load_A_J", "road_load_B_J", "road_load_C_J", "brake_J", "ke_vehicle_J", "ke_engine_J",
+    "ke_impeller_J", "ke_turbine_J",
+)
+N_REC = len(RECOMPUTED)
+#: invariant name -> what it checks (each a count of violating steps in ``audit.csv``)
+INVARIANTS = {
+    "converter_creates_energy": "converter output power above its input power at the table's impeller torque "
+                                "(drive or back-drive)",
+    "gearbox_creates_energy": "gearbox output power above the power reaching the gears",
+    "spin_loss_negative": "spin or pump loss torque below zero",
+    "lockup_clutch_creates_energy": "lockup clutch torque with the slip (dissipation below zero)",
+    "shift_clutch_creates_energy": "oncoming clutch torque with its slip, or an engagement gaining energy",
+    "efficiency_out_of_range": "gear efficiency applied outside (0, 1]",
+    "engine_torque_above_max": "engine torque above engine.nc max_torque_Nm at its speed",
+    "engine_torque_below_motoring": "engine torque below engine.nc motoring_torque_Nm at its speed",
+    "engine_speed_above_cap": "engine speed above its cap, the highest speed of engine.nc",
+    "fuel_during_cut": "map fuel while the fuel is cut",
+}
+#: invariants about energy: each also sums the energy the component created [J]; every invariant
+#: fails the run on any violating step
+ENERGY_INVARIANTS = ("converter_creates_energy", "gearbox_creates_energy", "lockup_clutch_creates_energy",
+                     "shift_clutch_creates_energy")
+#: counted and reported, not failing: steps above the shift strategy's upper engine speed
+#: (``shift_max_engine_speed_rpm``, a controller setting rather than a limit of the engine), and
+#: steps where the converter's impeller torque, linearised to the end-of-step engine speed,
+#: changed sign against the table's so that the applied torques create energy (an artifact of
+#: the linearly implicit engine-speed step, ``simulate.stages.converter_turbine_torque``)
+REPORTED = {"engine_speed_above_shift_limit": "engine speed above shift_max_engine_speed_rpm",
+            "converter_linearised_creates_energy": "converter output power above its input power at the "
+                                                   "linearised (applied) impeller torque"}
+#: counted conditions, in ``CHK_NAMES`` order (the loop's order of evaluation below)
+COUNTED = tuple(INVARIANTS) + tuple(REPORTED)
+#: conditions that also sum the power they create [W · s = J]
+CREATED = ENERGY_INVARIANTS + ("converter_linearised_creates_energy",)
+
+#: per-segment sums of :func:`check_step`: each recomputed term and its rounding magnitude [J],
+#: the fuel side [g, J], counted steps, energy created [J], the sampled-work terms, steps
+CHK_NAMES = (tuple(RECOMPUTED) + tuple(f"{n}_mag" for n in RECOMPUTED)
+             + ("fuel_ref_g", "fuel_work_J", "fuel_through_map_J")
+             + tuple(f"{n}_steps" for n in COUNTED) + tuple(f"{n}_J" for n in CREATED)
+             + ("held_power_W", "sampled_power_W", "first_power_W", "last_end_power_W", "steps"))
+N_CHK = len(CHK_NAMES)
+C_MAG, C_FUEL = N_REC, 2 * N_REC
+C_COUNT = C_FUEL + 3
+C_CREATED = C_COUNT + len(COUNTED)
+C_HELD = C_CREATED + len(CREATED)
+C_SAMPLED, C_FIRST, C_LAST, C_STEPS = C_HELD + 1, C_HELD + 2, C_HELD + 3, C_HELD + 4
+#: the previous step's end speeds the checks carry: vehicle [m/s], engine, turbine [rad/s]
+N_PREV = 3
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _cell(grid, x):
+    """Index ``i`` of the cell ``[grid[i], grid[i+1]]`` holding ``x`` (clipped to the grid) and the fraction."""
+    n = grid.shape[0]
+    if x <= grid[0]:
+        return 0, 0.0
+    if x >= grid[n - 1]:
+        return n - 2, 1.0
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if grid[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _interp(grid, values, x):
+    """Linear interpolation held at the ends, as ``numpy.interp`` computes it."""
+    n = grid.shape[0]
+    if x <= grid[0]:
+        return values[0]
+    if x >= grid[n - 1]:
+        return values[n - 1]
+    i, _ = _cell(grid, x)
+    return (values[i + 1] - values[i]) / (grid[i + 1] - grid[i]) * (x - grid[i]) + values[i]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _bilinear(x_grid, y_grid, table, x, y):
+    """Bilinear interpolation held at the edges, written apart from :mod:`simulate.lookup`."""
+    i, fx = _cell(x_grid, x)
+    j, fy = _cell(y_grid, y)
+    return ((1 - fx) * (1 - fy) * table[i, j] + fx * (1 - fy) * table[i + 1, j]
+            + (1 - fx) * fy * table[i, j + 1] + fx * fy * table[i + 1, j + 1])
+
+
+@njit(cache=True, error_model="numpy")
+def new_state(n_segments):
+    """Zeroed per-segment sums ``(n_segments, N_CHK)`` and the previous-step state (NaN: none yet)."""
+    return np.zeros((n_segments, N_CHK)), np.full(N_PREV, np.nan)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _add(chk, ph, j, term, mag):
+    chk[ph, j] += term
+    chk[ph, C_MAG + j] += mag
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def recompute(chk, ph, prev, p, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio, torques_Nm,
+              road_A_N, brake_N, dt):
+    """Add each sink recomputed from the step's states and torques, and its rounding magnitude [J]."""
+    t_e, t_acc, t_imp, t_tb, t_cl, t_c, t_in, t_spin, t_pump, t_out = torques_Nm
+    v_p, we_p, wt_p = (v, w_e, w_t) if np.isnan(prev[0]) else (prev[0], prev[1], prev[2])
+    vm, wem, wtm = 0.5 * (v + v1), 0.5 * (w_e + w_e1), 0.5 * (w_t + w_t1)
+    wom = vm / p.rolling_radius_m
+    wim = ratio * wom
+    moving = v > 0.0
+    f_a = road_A_N if v1 <= 0.0 and moving else p.road_load_A_N
+    f_b = p.road_load_B_N_per_mps * v if moving else 0.0
+    f_c = p.road_load_C_N_per_mps2 * v * v if moving else 0.0
+    m, j_t = p.mass_kg, p.turbine_inertia_kgm2
+    jump_v, jump_t = 0.5 * m * (v * v - v_p * v_p), 0.5 * j_t * (w_t * w_t - wt_p * wt_p)
+    jumped = v != v_p or w_t != wt_p
+    pe = t_e * wem * dt
+    _add(chk, ph, 0, pe if pe >= 0.0 else 0.0, abs(pe))
+    _add(chk, ph, 1, -pe if pe < 0.0 else 0.0, abs(pe))
+    e_acc = t_acc * wem * dt
+    _add(chk, ph, 2, e_acc, abs(e_acc))
+    _add(chk, ph, 3, (t_imp * wem - t_tb * wtm) * dt, (abs(t_imp * wem) + abs(t_tb * wtm)) * dt)
+    _add(chk, ph, 4, t_cl * (wem - wtm) * dt, abs(t_cl) * (abs(wem) + abs(wtm)) * dt)
+    e_c = t_c * (wtm - wim) * dt if in_gear and shifting else 0.0
+    mag_jump = 0.5 * m * (v * v + v_p * v_p) + 0.5 * j_t * (w_t * w_t + wt_p * wt_p) if jumped else 0.0
+    _add(chk, ph, 5, e_c - jump_v - jump_t, abs(t_c) * (abs(wtm) + abs(wim)) * dt + mag_jump)
+    g = 1.0 if in_gear else 0.0
+    _add(chk, ph, 6, g * ((t_in - t_spin) * wim - t_out * wom) * dt,
+         (abs(t_in * wim) + abs(t_spin * wim) + abs(t_out * wom)) * dt)
+    _add(chk, ph, 7, g * t_spin * wim * dt, (abs(t_spin) + abs(t_pump)) * abs(wim) * dt)
+    _add(chk, ph, 8, g * t_pump * (wem if _PUMP_ON_ENGINE else wim) * dt, abs(t_pump) * (abs(wim) + abs(wem)) * dt)
+    e_a, e_b, e_cc, e_br = f_a * vm * dt, f_b * vm * dt, f_c * vm * dt, brake_N * vm * dt
+    _add(chk, ph, 9, e_a, abs(e_a))
+    _add(chk, ph, 10, e_b, abs(e_b))
+    _add(chk, ph, 11, e_cc, abs(e_cc))
+    _add(chk, ph, 12, e_br, abs(e_br))
+    _add(chk, ph, 13, 0.5 * m * (v1 * v1 - v_p * v_p), 0.5 * m * (v1 * v1 + v * v + v_p * v_p))
+    _add(chk, ph, 14, 0.5 * p.engine_inertia_kgm2 * (w_e1 * w_e1 - we_p * we_p),
+         0.5 * p.engine_inertia_kgm2 * (w_e1 * w_e1 + w_e * w_e))
+    _add(chk, ph, 15, 0.5 * p.impeller_inertia_kgm2 * (w_e1 * w_e1 - we_p * we_p),
+         0.5 * p.impeller_inertia_kgm2 * (w_e1 * w_e1 + w_e * w_e))
+    _add(chk, ph, 16, 0.5 * j_t * (w_t1 * w_t1 - wt_p * wt_p), 0.5 * j_t * (w_t1 * w_t1 + w_t * w_t + wt_p * wt_p))
+    return jump_v + jump_t, mag_jump
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _count(chk, ph, k, violated, created_W=0.0, created_slot=-1):
+    if violated:
+        chk[ph, C_COUNT + k] += 1.0
+        if created_slot >= 0:
+            chk[ph, C_CREATED + created_slot] += created_W
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def invariants(chk, ph, p, ref_n, ref_tmax, ref_tmot, in_gear, shifting, v, w_e, w_e1, w_t, ratio, torques_Nm,
+               efficiency, stiffness_Nm_s, fuel_map_g_per_s, cut, jump_J, jump_mag_J):
+    """Count the step's violated invariants (``COUNTED`` order) and add the power each energy one created [W]."""
+    tol = INVARIANT_REL_TOL
+    t_e, t_acc, t_imp, t_tb, t_cl, t_c, t_in, t_spin, t_pump, t_out = torques_Nm
+    # converter: loss T_i w_e - T_t w_t >= 0 at the speeds the step's torques were read at, with the
+    # table's impeller torque (before its linearisation to the end-of-step speed) through the
+    # torque ratio the stage applied
+    t_tab = t_imp - stiffness_Nm_s * (w_e1 - w_e)
+    q_i, q_t = t_tab * w_e, (t_tb / t_imp if t_imp != 0.0 else 0.0) * t_tab * w_t
+    _count(chk, ph, 0, q_t - q_i > tol * (abs(q_i) + abs(q_t)) + 1e-9, q_t - q_i, 0)
+    # gearbox: T_g w_in - T_out w_out = w_in (T_g - T_out / G) >= 0 (drive and back-drive alike)
+    w_in = ratio * v / p.rolling_radius_m
+    t_g, t_o = t_in - t_spin, t_out / ratio
+    _count(chk, ph, 1, in_gear and t_o - t_g > tol * (abs(t_g) + abs(t_o)) + 1e-12, w_in * (t_o - t_g), 1)
+    _count(chk, ph, 2, in_gear and (t_spin < 0.0 or t_pump < 0.0))
+    _count(chk, ph, 3, t_cl * (w_e - w_t) < -tol * abs(t_cl) * (abs(w_e) + abs(w_t)) - 1e-12, -t_cl * (w_e - w_t), 2)
+    sliding = in_gear and shifting and t_c * (w_t - w_in) < -tol * abs(t_c) * (abs(w_t) + abs(w_in)) - 1e-12
+    gained = jump_J > 8.0 * EPS * jump_mag_J + 1e-12
+    created = ((jump_J / p.step_s if jump_J > 0 else 0.0)
+               + (max(-t_c * (w_t - w_in), 0.0) if in_gear and shifting else 0.0))
+    _count(chk, ph, 4, sliding or gained, created, 3)
+    _count(chk, ph, 5, in_gear and not (0.0 < efficiency <= 1.0))
+    n_e = w_e * RPM_PER_RADPS
+    t_max, t_mot = _interp(ref_n, ref_tmax, n_e), _interp(ref_n, ref_tmot, n_e)
+    _count(chk, ph, 6, t_e > t_max + tol * abs(t_max) + 1e-9)
+    _count(chk, ph, 7, t_e < t_mot - tol * abs(t_mot) - 1e-9)
+    _count(chk, ph, 8, n_e > ref_n[ref_n.shape[0] - 1] * (1 + tol))
+    _count(chk, ph, 9, cut and fuel_map_g_per_s > 0.0)
+    _count(chk, ph, 10, n_e > p.shift_max_engine_speed_rpm * (1 + tol))
+    p_i, p_t = t_imp * w_e, t_tb * w_t
+    _count(chk, ph, 11, p_t - p_i > tol * (abs(p_i) + abs(p_t)) + 1e-9, p_t - p_i, 4)
+
+
+@njit(cache=True, error_model="numpy")
+def check_step(chk, prev, ph, p, ref, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio, torques_Nm,
+               road_A_N, brake_N, efficiency, stiffness_Nm_s, fuel_torque_Nm, fuel_map_g_per_s, cut, dt):
+    """Add one step's checks to segment ``ph`` of ``chk`` and remember its end speeds in ``prev``.
+
+    Parameters
+    ----------
+    chk, prev : ndarray
+        Per-segment sums (``CHK_NAMES``) and the previous step's end speeds (:func:`new_state`).
+    ref : tuple of ndarray
+        ``engine.nc`` as the audit read it: ``(speed_rpm, torque_Nm, fuel_g_per_s(speed, torque),
+        max_torque_Nm, motoring_torque_Nm)``.
+    v, v1, w_e, w_e1, w_t, w_t1 : float
+        Vehicle [m/s], engine and turbine [rad/s] speeds at the start (after a shift's
+        engagement) and end of the step.
+    torques_Nm : tuple
+        As :func:`simulate.stages.audit_step`'s.
+    road_A_N, brake_N : float
+        Static rolling resistance and brake force the step applied [N] (read only for a stop
+        within the step, where they take what stopping needs).
+    fuel_torque_Nm, fuel_map_g_per_s : float
+        Torque the map fuel was read at [Nm] and the loop's map fuel [g/s].
+
+    Notes
+    -----
+    A real call, not inlined: the loop's own arithmetic stays free of the checks'
+    register pressure, and the call costs less than the record of every step it replaces.
+    """
+    ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot = ref
+    jump_J, jump_mag = recompute(chk, ph, prev, p, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio,
+                                 torques_Nm, road_A_N, brake_N, dt)
+    invariants(chk, ph, p, ref_n, ref_tmax, ref_tmot, in_gear, shifting, v, w_e, w_e1, w_t, ratio, torques_Nm,
+               efficiency, stiffness_Nm_s, fuel_map_g_per_s, cut, jump_J, jump_mag)
+    # fuel side: engine.nc's fuel at the operating point; the loop's fuel through its efficiency there
+    n_e = w_e * RPM_PER_RADPS
+    f_ref = 0.0 if cut else max(_bilinear(ref_n, ref_t, ref_fuel, n_e, fuel_torque_Nm), 0.0)
+    chk[ph, C_FUEL] += f_ref * dt
+    if not cut and fuel_torque_Nm > 0.0 and f_ref > 0.0:
+        chk[ph, C_FUEL + 1] += fuel_torque_Nm * w_e * dt
+        eta = fuel_torque_Nm * w_e / (f_ref * p.fuel_lhv_J_per_g)
+        chk[ph, C_FUEL + 2] += fuel_map_g_per_s * p.fuel_lhv_J_per_g * eta * dt
+    # the held and sampled engine work (a figure of the step's discretisation)
+    t_e = torques_Nm[0]
+    chk[ph, C_HELD] += t_e * 0.5 * (w_e + w_e1)
+    chk[ph, C_SAMPLED] += t_e * w_e
+    if chk[ph, C_STEPS] == 0.0:
+        chk[ph, C_FIRST] = t_e * w_e
+    chk[ph, C_LAST] = t_e * w_e1
+    chk[ph, C_STEPS] += 1.0
+    prev[0], prev[1], prev[2] = v1, w_e1, w_t1
