@@ -144,6 +144,8 @@ def _bench_run(setup, params, derived, args, tw: str, cycle: str, repeats: int) 
     t0 = time.perf_counter()
     core.run_audited(model, arrays, sched, sdt, bounds, opts)
     first = (time.perf_counter() - t0) * 1e3
+    if repeats == 0:
+        return {"first_ms": first}
     loop = timed(lambda: core.run_audited(model, arrays, sched, sdt, bounds, opts))
     bare = timed(lambda: core.run(model, sched, sdt, bounds, opts))
     whole = timed(lambda: results.simulate_run(model, sdt, sched, bounds, test_weight=tw, cycle=cycle,

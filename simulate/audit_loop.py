@@ -93,45 +93,45 @@ C_COUNT = C_FUEL + 3
 C_CREATED = C_COUNT + len(COUNTED)
 C_HELD = C_CREATED + len(CREATED)
 C_SAMPLED, C_FIRST, C_LAST, C_STEPS = C_HELD + 1, C_HELD + 2, C_HELD + 3, C_HELD + 4
-#: the previous step's end speeds the checks carry: vehicle [m/s], engine, turbine [rad/s]
-N_PREV = 3
+#: what the checks carry from step to step: the previous step's end speeds (vehicle [m/s],
+#: engine, turbine [rad/s]) and the cells of engine.nc's speed and torque grids last read
+N_PREV = 5
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _cell(grid, x):
-    """Index ``i`` of the cell ``[grid[i], grid[i+1]]`` holding ``x`` (clipped to the grid) and the fraction."""
+def _cell(grid, x, hint):
+    """Index ``i`` in ``[0, n - 2]`` of the last grid point at or below ``x`` (0 below the grid).
+
+    Searched from ``hint`` (the previous step's cell): the operating point moves little
+    between steps, so this costs a comparison or two where a bisection costs several
+    unpredictable branches.
+    """
     n = grid.shape[0]
-    if x <= grid[0]:
-        return 0, 0.0
-    if x >= grid[n - 1]:
-        return n - 2, 1.0
-    lo, hi = 0, n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if grid[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
-    return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
+    i = min(max(int(hint), 0), n - 2)
+    while i > 0 and grid[i] > x:
+        i -= 1
+    while i < n - 2 and grid[i + 1] <= x:
+        i += 1
+    return i
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _interp(grid, values, x):
-    """Linear interpolation held at the ends, as ``numpy.interp`` computes it."""
-    n = grid.shape[0]
+def _interp(grid, values, i, x):
+    """Linear interpolation held at the ends, as ``numpy.interp`` computes it, in cell ``i``."""
     if x <= grid[0]:
         return values[0]
-    if x >= grid[n - 1]:
-        return values[n - 1]
-    i, _ = _cell(grid, x)
+    if x >= grid[grid.shape[0] - 1]:
+        return values[grid.shape[0] - 1]
     return (values[i + 1] - values[i]) / (grid[i + 1] - grid[i]) * (x - grid[i]) + values[i]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _bilinear(x_grid, y_grid, table, x, y):
-    """Bilinear interpolation held at the edges, written apart from :mod:`simulate.lookup`."""
-    i, fx = _cell(x_grid, x)
-    j, fy = _cell(y_grid, y)
+def _bilinear(x_grid, y_grid, table, i, j, x, y):
+    """Bilinear interpolation in cell ``(i, j)``, held at the edges; written apart from :mod:`simulate.lookup`."""
+    x = min(max(x, x_grid[0]), x_grid[x_grid.shape[0] - 1])
+    y = min(max(y, y_grid[0]), y_grid[y_grid.shape[0] - 1])
+    fx = (x - x_grid[i]) / (x_grid[i + 1] - x_grid[i])
+    fy = (y - y_grid[j]) / (y_grid[j + 1] - y_grid[j])
     return ((1 - fx) * (1 - fy) * table[i, j] + fx * (1 - fy) * table[i + 1, j]
             + (1 - fx) * fy * table[i, j + 1] + fx * fy * table[i + 1, j + 1])
 
@@ -139,7 +139,9 @@ def _bilinear(x_grid, y_grid, table, x, y):
 @njit(cache=True, error_model="numpy")
 def new_state(n_segments):
     """Zeroed per-segment sums ``(n_segments, N_CHK)`` and the previous-step state (NaN: none yet)."""
-    return np.zeros((n_segments, N_CHK)), np.full(N_PREV, np.nan)
+    prev = np.full(N_PREV, np.nan)
+    prev[3] = prev[4] = 0.0
+    return np.zeros((n_segments, N_CHK)), prev
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -195,14 +197,15 @@ def recompute(chk, ph, prev, p, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _count(chk, ph, k, violated, created_W=0.0, created_slot=-1):
-    if violated:
-        chk[ph, C_COUNT + k] += 1.0
-        if created_slot >= 0:
-            chk[ph, C_CREATED + created_slot] += created_W
+    # added every step, 0 where nothing is violated: a body without branches lets the compiler
+    # drop the sums' reference-count updates (as in simulate.stages.audit_step)
+    chk[ph, C_COUNT + k] += 1.0 if violated else 0.0
+    if created_slot >= 0:
+        chk[ph, C_CREATED + created_slot] += created_W if violated else 0.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def invariants(chk, ph, p, ref_n, ref_tmax, ref_tmot, in_gear, shifting, v, w_e, w_e1, w_t, ratio, torques_Nm,
+def invariants(chk, ph, p, ref_n, i_n, ref_tmax, ref_tmot, in_gear, shifting, v, w_e, w_e1, w_t, ratio, torques_Nm,
                efficiency, stiffness_Nm_s, fuel_map_g_per_s, cut, jump_J, jump_mag_J):
     """Count the step's violated invariants (``COUNTED`` order) and add the power each energy one created [W]."""
     tol = INVARIANT_REL_TOL
@@ -226,7 +229,7 @@ def invariants(chk, ph, p, ref_n, ref_tmax, ref_tmot, in_gear, shifting, v, w_e,
     _count(chk, ph, 4, sliding or gained, created, 3)
     _count(chk, ph, 5, in_gear and not (0.0 < efficiency <= 1.0))
     n_e = w_e * RPM_PER_RADPS
-    t_max, t_mot = _interp(ref_n, ref_tmax, n_e), _interp(ref_n, ref_tmot, n_e)
+    t_max, t_mot = _interp(ref_n, ref_tmax, i_n, n_e), _interp(ref_n, ref_tmot, i_n, n_e)
     _count(chk, ph, 6, t_e > t_max + tol * abs(t_max) + 1e-9)
     _count(chk, ph, 7, t_e < t_mot - tol * abs(t_mot) - 1e-9)
     _count(chk, ph, 8, n_e > ref_n[ref_n.shape[0] - 1] * (1 + tol))
@@ -236,8 +239,8 @@ def invariants(chk, ph, p, ref_n, ref_tmax, ref_tmot, in_gear, shifting, v, w_e,
     _count(chk, ph, 11, p_t - p_i > tol * (abs(p_i) + abs(p_t)) + 1e-9, p_t - p_i, 4)
 
 
-@njit(cache=True, error_model="numpy")
-def check_step(chk, prev, ph, p, ref, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio, torques_Nm,
+@njit(cache=True, inline="always", error_model="numpy")
+def check_step(chk, prev, ph, p, ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio, torques_Nm,
                road_A_N, brake_N, efficiency, stiffness_Nm_s, fuel_torque_Nm, fuel_map_g_per_s, cut, dt):
     """Add one step's checks to segment ``ph`` of ``chk`` and remember its end speeds in ``prev``.
 
@@ -245,9 +248,9 @@ def check_step(chk, prev, ph, p, ref, in_gear, shifting, v, v1, w_e, w_e1, w_t, 
     ----------
     chk, prev : ndarray
         Per-segment sums (``CHK_NAMES``) and the previous step's end speeds (:func:`new_state`).
-    ref : tuple of ndarray
-        ``engine.nc`` as the audit read it: ``(speed_rpm, torque_Nm, fuel_g_per_s(speed, torque),
-        max_torque_Nm, motoring_torque_Nm)``.
+    ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot : ndarray
+        ``engine.nc`` as the audit read it: speed [rpm] and torque [Nm] grids, fuel
+        (speed, torque) [g/s], max-torque and motoring curves [Nm].
     v, v1, w_e, w_e1, w_t, w_t1 : float
         Vehicle [m/s], engine and turbine [rad/s] speeds at the start (after a shift's
         engagement) and end of the step.
@@ -264,25 +267,25 @@ def check_step(chk, prev, ph, p, ref, in_gear, shifting, v, v1, w_e, w_e1, w_t, 
     A real call, not inlined: the loop's own arithmetic stays free of the checks'
     register pressure, and the call costs less than the record of every step it replaces.
     """
-    ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot = ref
     jump_J, jump_mag = recompute(chk, ph, prev, p, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio,
                                  torques_Nm, road_A_N, brake_N, dt)
-    invariants(chk, ph, p, ref_n, ref_tmax, ref_tmot, in_gear, shifting, v, w_e, w_e1, w_t, ratio, torques_Nm,
+    n_e = w_e * RPM_PER_RADPS
+    i_n = _cell(ref_n, n_e, prev[3])
+    invariants(chk, ph, p, ref_n, i_n, ref_tmax, ref_tmot, in_gear, shifting, v, w_e, w_e1, w_t, ratio, torques_Nm,
                efficiency, stiffness_Nm_s, fuel_map_g_per_s, cut, jump_J, jump_mag)
     # fuel side: engine.nc's fuel at the operating point; the loop's fuel through its efficiency there
-    n_e = w_e * RPM_PER_RADPS
-    f_ref = 0.0 if cut else max(_bilinear(ref_n, ref_t, ref_fuel, n_e, fuel_torque_Nm), 0.0)
+    j_t = _cell(ref_t, fuel_torque_Nm, prev[4])
+    f_ref = 0.0 if cut else max(_bilinear(ref_n, ref_t, ref_fuel, i_n, j_t, n_e, fuel_torque_Nm), 0.0)
     chk[ph, C_FUEL] += f_ref * dt
-    if not cut and fuel_torque_Nm > 0.0 and f_ref > 0.0:
-        chk[ph, C_FUEL + 1] += fuel_torque_Nm * w_e * dt
-        eta = fuel_torque_Nm * w_e / (f_ref * p.fuel_lhv_J_per_g)
-        chk[ph, C_FUEL + 2] += fuel_map_g_per_s * p.fuel_lhv_J_per_g * eta * dt
+    fuelled = not cut and fuel_torque_Nm > 0.0 and f_ref > 0.0
+    eta = fuel_torque_Nm * w_e / (f_ref * p.fuel_lhv_J_per_g) if fuelled else 0.0
+    chk[ph, C_FUEL + 1] += fuel_torque_Nm * w_e * dt if fuelled else 0.0
+    chk[ph, C_FUEL + 2] += fuel_map_g_per_s * p.fuel_lhv_J_per_g * eta * dt if fuelled else 0.0
     # the held and sampled engine work (a figure of the step's discretisation)
     t_e = torques_Nm[0]
     chk[ph, C_HELD] += t_e * 0.5 * (w_e + w_e1)
     chk[ph, C_SAMPLED] += t_e * w_e
-    if chk[ph, C_STEPS] == 0.0:
-        chk[ph, C_FIRST] = t_e * w_e
+    chk[ph, C_FIRST] = t_e * w_e if chk[ph, C_STEPS] == 0.0 else chk[ph, C_FIRST]
     chk[ph, C_LAST] = t_e * w_e1
     chk[ph, C_STEPS] += 1.0
-    prev[0], prev[1], prev[2] = v1, w_e1, w_t1
+    prev[0], prev[1], prev[2], prev[3], prev[4] = v1, w_e1, w_t1, i_n, j_t
