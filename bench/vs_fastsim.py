@@ -2,9 +2,11 @@
 
     python bench/vs_fastsim.py [vehicle] [--rounds N] [--repeats N]      (make bench-vs-fastsim)
 
-Ours: ``python -m simulate bench <vehicle>`` in a child process (the public command; it runs
-each cycle once, then ``--repeats`` warm runs at the kit's own step, then one new process per
-cycle). FASTSim: its bundled 2012 Ford Fusion over its bundled UDDS and HWFET at their 1 s
+Ours: ``python -m simulate bench <vehicle> --json`` in a child process (the public command; it
+runs each cycle once, then ``--repeats`` warm runs at the kit's own step, then one new process per
+cycle; the first test weight's figures are used, warm = the loop with the audit's checks of
+every step, as the workflow runs it). ``--root`` benchmarks another checkout of the project
+(an older one printing only the text table is read from that). FASTSim: its bundled 2012 Ford Fusion over its bundled UDDS and HWFET at their 1 s
 steps, in this process (``SimDrive(vehicle, cycle).run()``, one untimed run first, history
 kept as the vehicle file sets it), and one new Python process per round for one UDDS, timed
 from here as ours is (interpreter start, imports, loading, one run).
@@ -18,6 +20,7 @@ Figures only; nothing here is a pass or fail.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import statistics
@@ -40,7 +43,7 @@ fsim.SimDrive(veh, fsim.Cycle.from_resource("udds.csv")).run()
 
 _HEADER = re.compile(r"^\S+: step (?P<step>[0-9.eE+-]+) s,")
 _ROW = re.compile(r"^(?P<cycle>[a-z0-9_]+)\s+(?P<warm_min>[0-9.]+)\s+(?P<warm_med>[0-9.]+)\s+"
-                  r"(?P<cold>[0-9.]+)\s+(?P<first>[0-9.]+)\s*$")
+                  r"(?P<cold>[0-9.]+)\s+(?P<first>[0-9.]+)(\s+[0-9.]+)*\s*$")
 
 
 @dataclass
@@ -84,16 +87,46 @@ def parse_simulate_bench(text: str, cycles=CYCLES) -> BenchRun:
     return run
 
 
+def parse_simulate_bench_json(text: str, cycles=CYCLES) -> BenchRun:
+    """Read ``python -m simulate bench --json``: the first test weight's runs of ``cycles``.
+
+    Raises
+    ------
+    ValueError
+        Naming what was expected and what was found, when a cycle or a field is missing.
+    """
+    d = json.loads(text)
+    runs = d.get("runs") or []
+    if not runs:
+        raise ValueError(f"python -m simulate bench --json: expected a non-empty 'runs' list; found:\n{text}")
+    first = runs[0]["test_weight"]
+    run = BenchRun(step_s=float(d["step_s"]))
+    for r in runs:
+        if r["test_weight"] == first and r["cycle"] in cycles:
+            c = r["cycle"]
+            run.warm_min_ms[c], run.warm_median_ms[c], run.cold_ms[c] = r["warm_min_ms"], r["warm_median_ms"], r["cold_ms"]
+    missing = [c for c in cycles if c not in run.warm_min_ms]
+    if missing:
+        raise ValueError(f"python -m simulate bench --json: expected runs of {', '.join(missing)} at test weight "
+                         f"{first}; found:\n{text}")
+    return run
+
+
 def ours(vehicle: str, repeats: int, root: Path = ROOT) -> BenchRun:
-    """One round of ours: ``python -m simulate bench`` over CYCLES in a child process."""
+    """One round of ours: ``python -m simulate bench --json`` over CYCLES in a child process (the text table
+    of a checkout without ``--json``)."""
     cmd = [sys.executable, "-m", "simulate", "bench", vehicle, "--repeats", str(repeats), "--root", str(root)]
     for c in CYCLES:
         cmd += ["--cycle", c]
     env = {**os.environ, "PYTHONPATH": str(root)}
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=root, env=env)
+    proc = subprocess.run(cmd + ["--json"], capture_output=True, text=True, cwd=root, env=env)
+    if proc.returncode == 2 and "--json" in proc.stderr:  # an older bench: its text table
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=root, env=env)
+        if proc.returncode == 0:
+            return parse_simulate_bench(proc.stdout)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout}{proc.stderr}")
-    return parse_simulate_bench(proc.stdout)
+    return parse_simulate_bench_json(proc.stdout)
 
 
 def fastsim_warm_ms(fsim, veh, cyc, repeats: int) -> list[float]:
@@ -179,6 +212,7 @@ def main(argv=None) -> int:
     ap.add_argument("vehicle", nargs="?", default="malibu")
     ap.add_argument("--rounds", type=int, default=5, help="alternations ours, FASTSim (default 5)")
     ap.add_argument("--repeats", type=int, default=10, help="warm runs per cycle per round (default 10)")
+    ap.add_argument("--root", type=Path, default=ROOT, help="the checkout of ours to run (default this one)")
     args = ap.parse_args(argv)
     try:
         import fastsim as fsim
@@ -193,7 +227,7 @@ def main(argv=None) -> int:
 
     our_runs, fs_warm, fs_cold = [], {c: [] for c in CYCLES}, []
     for i in range(args.rounds):
-        our_runs.append(ours(args.vehicle, args.repeats))
+        our_runs.append(ours(args.vehicle, args.repeats, args.root))
         for c in CYCLES:
             fs_warm[c].append(fastsim_warm_ms(fsim, veh, cycs[c], args.repeats))
         fs_cold.append(fastsim_cold_ms())
@@ -205,7 +239,8 @@ def main(argv=None) -> int:
     rows = summarise(our_runs, fs_warm, fs_cold, duration_s, fs_steps)
     print()
     print(f"{args.rounds} rounds alternating ours and FASTSim, {args.repeats} warm runs per cycle each; "
-          f"{os.cpu_count()} CPUs; FASTSim {fsim.__version__}")
+          f"{os.cpu_count()} CPUs, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
+          f"FASTSim {fsim.__version__}; ours from {args.root}")
     print(format_table(rows, f"ours ({args.vehicle}, {our_runs[0].step_s:g} s)", "FASTSim (Fusion, 1 s)"))
     return 0
 

@@ -56,3 +56,26 @@ def test_summary_takes_min_of_all_runs_median_of_round_medians_and_the_ratio():
     assert (rows["warm UDDS min"].ours_steps, rows["warm UDDS min"].fastsim_steps) == (136900, 1369)
     assert (rows["new process, one UDDS, min"].ours_ms, rows["new process, one UDDS, min"].fastsim_ms) == (1900.0, 800.0)
     assert rows["new process, one UDDS, median"].ratio == pytest.approx(2000.0 / 900.0)
+
+
+JSON_SAMPLE = """{"vehicle": "malibu", "step_s": 0.01, "repeats": 10, "load_average": [1.0, 1.0, 1.0], "cpus": 2,
+ "runs": [{"test_weight": "emissions", "cycle": "udds", "warm_min_ms": 47.1, "warm_median_ms": 48.2, "cold_ms": 1171.0},
+          {"test_weight": "emissions", "cycle": "hwfet", "warm_min_ms": 26.2, "warm_median_ms": 26.9, "cold_ms": 1204.6},
+          {"test_weight": "fuel_economy", "cycle": "udds", "warm_min_ms": 99.0, "warm_median_ms": 99.0, "cold_ms": 9.0}]}"""
+
+
+def test_the_bench_json_is_read_at_the_first_test_weight():
+    """The figures of the first test weight's rows (emissions), not the later weight's."""
+    run = vs.parse_simulate_bench_json(JSON_SAMPLE)
+    assert run.step_s == 0.01
+    assert run.warm_min_ms == {"udds": 47.1, "hwfet": 26.2}
+    assert run.warm_median_ms == {"udds": 48.2, "hwfet": 26.9}
+    assert run.cold_ms == {"udds": 1171.0, "hwfet": 1204.6}
+    with pytest.raises(ValueError, match="expected runs of hwfet at test weight emissions"):
+        vs.parse_simulate_bench_json(JSON_SAMPLE.replace('"hwfet"', '"us06"'))
+
+
+def test_an_older_table_with_more_columns_is_read():
+    """The bench of an older checkout printed an audit column after `first`."""
+    text = SAMPLE.replace("310.5", "310.5     125.3").replace("290.1", "290.1      64.0")
+    assert vs.parse_simulate_bench(text).warm_min_ms == {"udds": 20.9, "hwfet": 12.0}
