@@ -240,7 +240,8 @@ def invariants(chk, ph, p, ref_n, i_n, ref_tmax, ref_tmot, in_gear, shifting, v,
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def check_step(chk, prev, ph, p, ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio, torques_Nm,
+def check_step(chk, prev, ph, p, ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot, in_gear, shifting, v, v1, w_e, w_e1,
+               w_t, w_t1, ratio, torques_Nm,
                road_A_N, brake_N, efficiency, stiffness_Nm_s, fuel_torque_Nm, fuel_map_g_per_s, cut, dt):
     """Add one step's checks to segment ``ph`` of ``chk`` and remember its end speeds in ``prev``.
 

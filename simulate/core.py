@@ -179,6 +179,14 @@ def initial_state(m, p, opts, neutral):
     return v, gear, G, w_t, max(p.idle_speed_rpm / RPM_PER_RADPS, w_t)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def next_tick_s(t, interval_s):
+    """The shift controller's next decision time after a decision at ``t``: the next multiple of
+    its interval [s]. One decision a tick on a clock in seconds, whatever the step: a shift that
+    held decisions off is not followed by a burst of catching-up decisions one step apart."""
+    return (math.floor(t / interval_s + 1e-6) + 1.0) * interval_s
+
+
 @njit(cache=True, error_model="numpy")
 def decide_gear(m, p, gear, v, p_dem, time_in_gear, w_e, w_t0, w_e_prev, dt):
     """The shift controller's decision (:func:`simulate.shift.choose_gear`), taken every
@@ -189,8 +197,11 @@ def decide_gear(m, p, gear, v, p_dem, time_in_gear, w_e, w_t0, w_e_prev, dt):
     """
     slip_rpm = max(0.0, w_e - w_t0) * RPM_PER_RADPS
     rise_rpm = max(0.0, w_e - w_e_prev) / dt * p.decision_interval_s * RPM_PER_RADPS
+    # the time in gear is a sum of steps: one that equals the strategy's minimum in exact arithmetic
+    # (the decisions fall on the controller's own clock) must not fall a few ulp short at one step
+    # and not at another (st.CLOCK_TOL_S)
     return choose_gear(p, m.ratio, m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.su_p, m.su_v, m.su_len, m.sd_p, m.sd_v,
-                       m.sd_len, gear, v, p_dem, time_in_gear, slip_rpm, rise_rpm)
+                       m.sd_len, gear, v, p_dem, time_in_gear + st.CLOCK_TOL_S, slip_rpm, rise_rpm)
 
 
 #: the engine.nc reference of an unaudited run (never read: one compiled loop serves both)
@@ -230,7 +241,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         Phase boundaries [s]; the run lasts until the last one.
     opts : ndarray
         Run options, see :func:`default_options`.
-    ref, chk, prev, audited :
+    ref, chk, prev, audited : tuple, ndarray, ndarray, bool
         The audit's reference, sums and state (:func:`run_audited`); checks only if ``audited``.
 
     Returns
@@ -240,8 +251,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     trace : ndarray, shape (n_records, N_TRACE)
         Columns ``TRACE_NAMES``, every ``opts[O_TRACE_EVERY]`` steps.
     """
-    # the model's arrays as locals: reading a named-tuple field in the loop costs a refcount update
-    p = m.scalars
+    p = m.scalars  # the model's arrays as locals: a named-tuple field read in the loop costs a refcount update
     e_n, e_t, e_fuel, e_tmax, e_tmot, ratio = m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.e_tmot, m.ratio
     c_sr, c_k, c_tr = m.c_sr, m.c_k, m.c_tr
     ef_n, ef_t, ef, sp_p, sp_n, sp, pu_p, pu_n, pu = m.ef_n, m.ef_t, m.ef, m.sp_p, m.sp_n, m.sp, m.pu_p, m.pu_n, m.pu
@@ -257,7 +267,6 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     flare_t0, p_filt, lu_sign, tr_prev, eff_prev, ph = -1e30, p.accessory_load_W, 1.0, 1.0, 0.95, 0
     tgt1 = target_mps(sched, sched_dt, 0.0)
     r_n, r_t, r_fuel, r_tmax, r_tmot = ref
-
     for k in range(n_steps):
         t = k * dt
         while ph < n_ph - 1 and t >= phase_bounds_s[ph + 1] - 1e-9:
@@ -279,8 +288,8 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         pedal_off = 0.0 if u > 0.0 else pedal_off + dt
         # ---- shift controller
         p_dem, p_filt = st.shift_power_demand_W(p, wot, tgt1, a_tgt, u, v, G, p_filt, dt)
-        if not shifting and t >= next_decision - 1e-12:
-            next_decision += p.decision_interval_s
+        if not shifting and t >= next_decision - st.CLOCK_TOL_S:
+            next_decision = next_tick_s(t, p.decision_interval_s)
             new = decide_gear(m, p, gear, v, p_dem, time_in_gear, w_e, w_t0, w_e_prev, dt)
             if new != gear:
                 acc[ph, st.A_UP if new > gear else st.A_DOWN] += 1.0
@@ -349,8 +358,8 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         f_tot, vm = st.audit_step(acc, ph, p, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques,
                                   (f_a, f_bb, f_cc, f_b), (f_map, f_accel, f_tip), tgt1, dfco, locked, dt)
         if audited:
-            al.check_step(chk, prev, ph, p, r_n, r_t, r_fuel, r_tmax, r_tmot, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques,
-                          f_a, f_b, eff_prev, k_w, t_fuel, f_map, dfco, dt)
+            al.check_step(chk, prev, ph, p, r_n, r_t, r_fuel, r_tmax, r_tmot, not neutral, shifting, v, v1, w_e,
+                          w_e1, w_t0, w_t1, G, torques, f_a, f_b, eff_prev, k_w, t_fuel, f_map, dfco, dt)
         cum_fuel += f_tot * dt
         dist += vm * dt
         if k % every == 0:
@@ -380,7 +389,8 @@ def _invalidate_stale_cache() -> None:
     """
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for name in ("core.py", "stages.py", "audit_loop.py", "shift.py", "lookup.py", "scalars.py", "params.py", "inputs.py"):
+    for name in ("core.py", "stages.py", "audit_loop.py", "shift.py", "lookup.py", "scalars.py", "params.py",
+                 "inputs.py"):
         h.update((here / name).read_bytes())
     digest = h.hexdigest()
     try:

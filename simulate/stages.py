@@ -49,6 +49,12 @@ OFF_TRACE_MPS = 2.0 * MPH_TO_MPS
 LOCKUP_SIGN_BAND_NM = 5.0
 #: driveline efficiency assumed when turning a wheel power into an engine power demand [-]
 DEMAND_EFFICIENCY = 0.9
+#: durations the loop counts by adding the step (closed pedal, time in cut, in gear) are
+#: compared with their thresholds this much early [s]: a duration that equals a threshold in
+#: exact arithmetic (the schedule's knots fall on the step grid, so a pedal lift and a press
+#: can be exactly 2 s apart) must count as reached at every step, not fall a few ulp short at
+#: one step and not at another; far below any step (0.0005 s)
+CLOCK_TOL_S = 1e-9
 
 # ---- per-phase accumulators (energies in J, fuel in g) -------------------------------
 ACC_NAMES = (
@@ -258,13 +264,13 @@ def fuel_cut(p, neutral, wot, force_N, pedal_off_s, speed_mps, engine_rpm, targe
     SAE 2015-01-1140 (BRIEF: decel fuel cut and extra fuel on tip-in).
     """
     now = (p.fuel_cut_enabled > 0.5 and not neutral and not wot and force_N <= 0.0
-           and pedal_off_s >= p.fuel_cut_delay_s and speed_mps >= p.fuel_cut_min_speed_mps
+           and pedal_off_s >= p.fuel_cut_delay_s - CLOCK_TOL_S and speed_mps >= p.fuel_cut_min_speed_mps
            and engine_rpm >= target_rpm + p.fuel_cut_min_rpm_above_idle)
     if now:
         cut_time_s = cut_time_s + dt_s if cut else dt_s
         governor_integral_Nm = 0.0
     elif cut:
-        if p.tipin_fuel_enabled > 0.5 and cut_time_s >= p.tipin_min_cut_s:
+        if p.tipin_fuel_enabled > 0.5 and cut_time_s >= p.tipin_min_cut_s - CLOCK_TOL_S:
             tipin_g += p.tipin_fuel_g
         cut_time_s = 0.0
     return now, cut_time_s, tipin_g, governor_integral_Nm

@@ -76,3 +76,35 @@ def test_halving_the_step_converges_at_first_order_or_better(derived_dir):
     err_pct = 100.0 * abs(fuel[0] - extrapolated) / extrapolated
     assert err_pct < 0.01, f"estimated error at 0.01 s {err_pct:.4f} %"
     assert math.isfinite(err_pct)
+
+
+@pytest.mark.parametrize("step_s", [0.01, 0.005, 0.0025, 0.00125, 0.000625])
+def test_a_cut_of_exactly_the_tipin_minimum_owes_tipin_fuel_at_every_step(derived_dir, step_s):
+    """A fuel cut of exactly ``tipin_min_cut_s`` = 1 s (n steps with n Δt = 1 s: 100 × 0.01 s ...
+    1600 × 0.000625 s) owes the tip-in fuel at every step. Added up step by step, the cut time is
+    1.0000000000000007 s at 0.01 s but 0.9999999999999897 s at 0.0025 s (a Python sum): without the
+    clock tolerance (``stages.CLOCK_TOL_S``) the 0.15 g tip-in came and went with the step, 0.045 %
+    of a UDDS phase's fuel. Likewise a pedal closed for exactly ``fuel_cut_delay_s`` (1 s) cuts."""
+    from simulate import stages as st
+
+    p = _model(derived_dir, step_s).scalars
+    assert (p.tipin_min_cut_s, p.fuel_cut_delay_s, p.tipin_fuel_enabled) == (1.0, 1.0, 1.0)
+    n = round(1.0 / step_s)
+    rpm = p.idle_speed_rpm + p.fuel_cut_min_rpm_above_idle + 500.0
+    fast = p.fuel_cut_min_speed_mps + 5.0
+    pedal_off = cut_time = tipin = gov = 0.0
+    cut = False
+    for k in range(n):  # the pedal closed for exactly the delay: the cut begins on the n-th step
+        pedal_off += step_s
+        cut, cut_time, tipin, gov = st.fuel_cut(p, False, False, -1.0, pedal_off, fast, rpm, p.idle_speed_rpm, cut,
+                                                cut_time, tipin, gov, step_s)
+        assert cut == (k == n - 1), k
+    for _ in range(n - 1):  # n steps in cut in all
+        pedal_off += step_s
+        cut, cut_time, tipin, gov = st.fuel_cut(p, False, False, -1.0, pedal_off, fast, rpm, p.idle_speed_rpm, cut,
+                                                cut_time, tipin, gov, step_s)
+        assert cut
+    cut, cut_time, tipin, gov = st.fuel_cut(p, False, False, 100.0, 0.0, fast, rpm, p.idle_speed_rpm, cut, cut_time,
+                                            tipin, gov, step_s)
+    assert not cut
+    assert tipin == p.tipin_fuel_g
