@@ -41,11 +41,12 @@ __all__ = [
 SHIFT_STRATEGIES = ("alphashift", "table")
 
 #: the integration steps whose fuel was checked against a fine reference [s] (docs/simulator.md,
-#: "Step size"; ``python -m simulate convergence``): down to 0.0005 s (within 0.17 % of the 0.000625 s
-#: reference in every phase), up to the largest step whose phase fuel stays within 0.5 % of it in
-#: every phase of every cycle (0.01 s: 0.38 %; 0.02 s reaches 0.53 % on US06 phase 2). The model
+#: "Step size"; ``python -m simulate convergence``), on the Malibu and the synthetic 8-speed kit: down
+#: to 0.0005 s, up to the largest step at which every UDDS and HWFET phase stays within 0.1 % of a
+#: 0.000625 s reference on both (0.025 s: at most 0.094 %; 0.05 s: 0.16 %) and every phase of every
+#: cycle within 1 % (0.025 s: 0.69 %, US06 phase 2, whose shift count moves with the step). The model
 #: refuses a step outside; so does the core's entry (a step set directly in the scalars).
-STEP_S_RANGE = (0.0005, 0.01)
+STEP_S_RANGE = (0.0005, 0.025)
 
 
 class _Block(BaseModel):
@@ -344,10 +345,11 @@ class SimulationParameters(_Block):
     """
 
     step_s: float = Field(
-        0.01, ge=STEP_S_RANGE[0], le=STEP_S_RANGE[1],
-        description="Integration step [s], within the validated range STEP_S_RANGE. Source: issue 6 "
-                    "(default 0.01 s; halving it must change fuel by less than 0.1 %); the range: "
-                    "the convergence check against a step 16 times finer (docs/simulator.md, 'Step size').",
+        0.02, ge=STEP_S_RANGE[0], le=STEP_S_RANGE[1],
+        description="Integration step [s], within the validated range STEP_S_RANGE. Source: issue 14 "
+                    "(every UDDS and HWFET phase's fuel within 0.1 % of a fine reference: at 0.02 s at "
+                    "most 0.082 % on the Malibu and the synthetic kit, half the steps of 0.01 s); the "
+                    "range: the convergence check against a fine step (docs/simulator.md, 'Step size').",
     )
     shift_strategy: Literal[SHIFT_STRATEGIES] = Field(  # type: ignore[valid-type]
         "alphashift",

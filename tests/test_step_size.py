@@ -7,7 +7,6 @@ check passing. The step is now refused outside ``simulate.params.STEP_S_RANGE`` 
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
@@ -37,7 +36,7 @@ def _fuel_g(model) -> float:
     return float((acc["fuel_map_g"] + acc["fuel_accel_g"] + acc["fuel_tipin_g"]).sum())
 
 
-@pytest.mark.parametrize("step_s", [1.0, 0.1, 0.02, 1e-4, 0.0])
+@pytest.mark.parametrize("step_s", [1.0, 0.1, 0.03, 1e-4, 0.0])
 def test_the_model_refuses_a_step_outside_the_validated_range(step_s):
     with pytest.raises(ValidationError, match="step_s"):
         SimulationParameters(step_s=step_s)
@@ -64,18 +63,20 @@ def test_halving_the_step_converges_at_first_order_or_better(derived_dir):
     The core is explicit Euler in the states (first order, p = 1; the audit's step-mean
     speeds can raise the fuel integral's order). Expected: every successive difference
     shrinks by at least 2^0.8 (p >= 0.8 with margin for the discrete shift decisions), and
-    the error at the default 0.01 s, estimated from the finest pair, is below 0.01 %.
+    the error, estimated from the finest pair, is below 0.01 % at 0.01 s (issue 13) and within
+    issue 14's 0.1 % at the default 0.02 s (0.0135 % found).
     """
-    steps = (0.01, 0.005, 0.0025, 0.00125, 0.000625)
+    steps = (0.02, 0.01, 0.005, 0.0025, 0.00125, 0.000625)
     fuel = [_fuel_g(_model(derived_dir, h)) for h in steps]
     diffs = np.abs(np.diff(fuel))
     orders = np.log2(diffs[:-1] / diffs[1:])
     assert np.all(orders >= 0.8), f"observed orders {orders} (fuel {fuel})"
     p = float(np.clip(orders[-1], 0.8, 3.0))
     extrapolated = fuel[-1] + (fuel[-1] - fuel[-2]) / (2.0 ** p - 1.0)
-    err_pct = 100.0 * abs(fuel[0] - extrapolated) / extrapolated
-    assert err_pct < 0.01, f"estimated error at 0.01 s {err_pct:.4f} %"
-    assert math.isfinite(err_pct)
+    err_pct = 100.0 * np.abs(np.array(fuel[:2]) - extrapolated) / extrapolated
+    assert err_pct[1] < 0.01, f"estimated error at 0.01 s {err_pct[1]:.4f} %"
+    assert err_pct[0] < 0.1, f"estimated error at the default 0.02 s {err_pct[0]:.4f} %"
+    assert np.all(np.isfinite(err_pct))
 
 
 @pytest.mark.parametrize("step_s", [0.01, 0.005, 0.0025, 0.00125, 0.000625])
