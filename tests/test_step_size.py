@@ -7,7 +7,6 @@ check passing. The step is now refused outside ``simulate.params.STEP_S_RANGE`` 
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 from pydantic import ValidationError
