@@ -263,7 +263,7 @@ def failures(audit: pd.DataFrame) -> list[str]:
 
 
 def check_columns() -> tuple[str, ...]:
-    """The columns :func:`check_run` appends to ``audit.csv``, in order."""
+    """The columns :func:`check_table` appends to ``audit.csv``, in order."""
     cols = []
     for name in RECOMPUTED:
         cols += [f"{name}_recompute_diff_J", f"{name}_recompute_tol_J"]

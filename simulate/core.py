@@ -25,7 +25,12 @@ each compiled inline, in this order:
    loss at the line pressure and the gear efficiency;
 6. shafts and vehicle are advanced by explicit Euler, and every energy term
    is accumulated from the same torques and forces with the step-mean speed,
-   so the energy balance closes to rounding.
+   so the energy balance closes to rounding;
+7. in an audited run (:func:`run_audited`), the step is checked against things
+   other than that ledger (:mod:`simulate.audit_loop`).
+
+Durations compared with thresholds and the shift controller's decisions are
+timed on clocks in seconds, not in steps (``stages.CLOCK_TOL_S``, :func:`next_tick_s`).
 
 Sign and back-drive conventions
 -------------------------------

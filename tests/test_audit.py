@@ -13,7 +13,7 @@ import pytest
 
 import simfixtures as fx
 from datapaths import require_cycles_mirror
-from simulate import audit, audit_loop, core, inputs, results
+from simulate import audit, audit_loop, inputs, results
 from simulate.errors import InputError
 from simulate.params import SimulationParameters
 
