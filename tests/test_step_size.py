@@ -108,3 +108,17 @@ def test_a_cut_of_exactly_the_tipin_minimum_owes_tipin_fuel_at_every_step(derive
                                             tipin, gov, step_s)
     assert not cut
     assert tipin == p.tipin_fuel_g
+
+
+def test_shift_decisions_fall_on_the_controllers_clock():
+    """After a decision at t the next is the next multiple of the interval (0.1 s), however late t is
+    (a shift held decisions off) and whatever rounding put t a few ulp below a tick: 50 × 0.1 s is
+    reached as 4.999999999999938 s by adding 0.01 s 500 times (a Python sum)."""
+    t_sum = 0.0
+    for _ in range(500):
+        t_sum += 0.01
+    assert t_sum < 5.0
+    assert core.next_tick_s(t_sum, 0.1) == pytest.approx(5.1, abs=1e-12)
+    assert core.next_tick_s(5.0, 0.1) == pytest.approx(5.1, abs=1e-12)
+    assert core.next_tick_s(5.37, 0.1) == pytest.approx(5.4, abs=1e-12)
+    assert core.next_tick_s(0.0, 0.25) == 0.25
