@@ -29,8 +29,9 @@ each compiled inline, in this order:
 7. in an audited run (:func:`run_audited`), the step is checked against things
    other than that ledger (:mod:`simulate.audit_loop`).
 
-Durations compared with thresholds and the shift controller's decisions are
-timed on clocks in seconds, not in steps (``stages.CLOCK_TOL_S``, :func:`next_tick_s`).
+Durations the loop counts by adding the step, and the shift controller's decision
+times, are compared with their thresholds within ``stages.CLOCK_TOL_S``: an event
+that falls on a threshold in exact arithmetic happens at every step.
 
 Sign and back-drive conventions
 -------------------------------
@@ -184,14 +185,6 @@ def initial_state(m, p, opts, neutral):
     return v, gear, G, w_t, max(p.idle_speed_rpm / RPM_PER_RADPS, w_t)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def next_tick_s(t, interval_s):
-    """The shift controller's next decision time after a decision at ``t``: the next multiple of
-    its interval [s]. One decision a tick on a clock in seconds, whatever the step: a shift that
-    held decisions off is not followed by a burst of catching-up decisions one step apart."""
-    return (math.floor(t / interval_s + 1e-6) + 1.0) * interval_s
-
-
 @njit(cache=True, error_model="numpy")
 def decide_gear(m, p, gear, v, p_dem, time_in_gear, w_e, w_t0, w_e_prev, dt):
     """The shift controller's decision (:func:`simulate.shift.choose_gear`), taken every
@@ -294,7 +287,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         # ---- shift controller
         p_dem, p_filt = st.shift_power_demand_W(p, wot, tgt1, a_tgt, u, v, G, p_filt, dt)
         if not shifting and t >= next_decision - st.CLOCK_TOL_S:
-            next_decision = next_tick_s(t, p.decision_interval_s)
+            next_decision += p.decision_interval_s
             new = decide_gear(m, p, gear, v, p_dem, time_in_gear, w_e, w_t0, w_e_prev, dt)
             if new != gear:
                 acc[ph, st.A_UP if new > gear else st.A_DOWN] += 1.0

@@ -345,11 +345,12 @@ class SimulationParameters(_Block):
     """
 
     step_s: float = Field(
-        0.02, ge=STEP_S_RANGE[0], le=STEP_S_RANGE[1],
-        description="Integration step [s], within the validated range STEP_S_RANGE. Source: issue 14 "
-                    "(every UDDS and HWFET phase's fuel within 0.1 % of a fine reference: at 0.02 s at "
-                    "most 0.082 % on the Malibu and the synthetic kit, half the steps of 0.01 s); the "
-                    "range: the convergence check against a fine step (docs/simulator.md, 'Step size').",
+        0.01, ge=STEP_S_RANGE[0], le=STEP_S_RANGE[1],
+        description="Integration step [s], within the validated range STEP_S_RANGE. Source: issue 6 "
+                    "(default 0.01 s; halving it must change fuel by less than 0.1 %), kept by issue 14: "
+                    "0.02 s halves the time within 0.1 % on UDDS and HWFET, but the kit's calibration was "
+                    "fitted at 0.01 s and US06 moves most; the range: the convergence check against a fine "
+                    "step (docs/simulator.md, 'Step size').",
     )
     shift_strategy: Literal[SHIFT_STRATEGIES] = Field(  # type: ignore[valid-type]
         "alphashift",

@@ -7,9 +7,9 @@ from simulate.params import SimulationParameters
 
 
 def test_empty_block_gets_the_issue_defaults():
-    """Issue 14: default step 0.02 s (issue 6 had 0.01 s), alphashift the default strategy; BRIEF: warm oil 93 °C."""
+    """Issue 6: default step 0.01 s, alphashift the default strategy; BRIEF: warm oil 93 °C."""
     p = SimulationParameters.model_validate({})
-    assert p.step_s == 0.02
+    assert p.step_s == 0.01
     assert p.shift_strategy == "alphashift"
     assert p.oil_temp_C == 93.0
     assert p.dynamic_mass_factor == 1.015

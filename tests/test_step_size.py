@@ -62,8 +62,8 @@ def test_halving_the_step_converges_at_first_order_or_better(derived_dir):
     The core is explicit Euler in the states (first order, p = 1; the audit's step-mean
     speeds can raise the fuel integral's order). Expected: every successive difference
     shrinks by at least 2^0.8 (p >= 0.8 with margin for the discrete shift decisions), and
-    the error, estimated from the finest pair, is below 0.01 % at 0.01 s (issue 13) and within
-    issue 14's 0.1 % at the default 0.02 s (0.0135 % found).
+    the error, estimated from the finest pair, is below 0.01 % at the default 0.01 s (issue 13) and
+    within issue 14's 0.1 % at 0.02 s (0.0135 % found), inside the validated range.
     """
     steps = (0.02, 0.01, 0.005, 0.0025, 0.00125, 0.000625)
     fuel = [_fuel_g(_model(derived_dir, h)) for h in steps]
@@ -74,7 +74,7 @@ def test_halving_the_step_converges_at_first_order_or_better(derived_dir):
     extrapolated = fuel[-1] + (fuel[-1] - fuel[-2]) / (2.0 ** p - 1.0)
     err_pct = 100.0 * np.abs(np.array(fuel[:2]) - extrapolated) / extrapolated
     assert err_pct[1] < 0.01, f"estimated error at 0.01 s {err_pct[1]:.4f} %"
-    assert err_pct[0] < 0.1, f"estimated error at the default 0.02 s {err_pct[0]:.4f} %"
+    assert err_pct[0] < 0.1, f"estimated error at 0.02 s {err_pct[0]:.4f} %"
     assert np.all(np.isfinite(err_pct))
 
 
@@ -109,16 +109,3 @@ def test_a_cut_of_exactly_the_tipin_minimum_owes_tipin_fuel_at_every_step(derive
     assert not cut
     assert tipin == p.tipin_fuel_g
 
-
-def test_shift_decisions_fall_on_the_controllers_clock():
-    """After a decision at t the next is the next multiple of the interval (0.1 s), however late t is
-    (a shift held decisions off) and whatever rounding put t a few ulp below a tick: 50 × 0.1 s is
-    reached as 4.999999999999938 s by adding 0.01 s 500 times (a Python sum)."""
-    t_sum = 0.0
-    for _ in range(500):
-        t_sum += 0.01
-    assert t_sum < 5.0
-    assert core.next_tick_s(t_sum, 0.1) == pytest.approx(5.1, abs=1e-12)
-    assert core.next_tick_s(5.0, 0.1) == pytest.approx(5.1, abs=1e-12)
-    assert core.next_tick_s(5.37, 0.1) == pytest.approx(5.4, abs=1e-12)
-    assert core.next_tick_s(0.0, 0.25) == 0.25
