@@ -43,9 +43,10 @@ SHIFT_STRATEGIES = ("alphashift", "table")
 #: the integration steps whose fuel was checked against a fine reference [s] (docs/simulator.md,
 #: "Step size"; ``python -m simulate convergence``), on the Malibu and the synthetic 8-speed kit: down
 #: to 0.0005 s, up to the largest step at which every UDDS and HWFET phase stays within 0.1 % of a
-#: 0.000625 s reference on both (0.025 s: at most 0.094 %; 0.05 s: 0.16 %) and every phase of every
-#: cycle within 1 % (0.025 s: 0.69 %, US06 phase 2, whose shift count moves with the step). The model
-#: refuses a step outside; so does the core's entry (a step set directly in the scalars).
+#: 0.000625 s reference on both (0.025 s: at most 0.091 %; 0.05 s: 0.158 %). US06 does not converge
+#: with the step (its shift count moves): phases up to 0.64 % off at 0.01 s, 1.08 % at 0.02 s, 1.18 %
+#: at 0.025 s. The model refuses a step outside; so does the core's entry (a step set directly in the
+#: scalars).
 STEP_S_RANGE = (0.0005, 0.025)
 
 
