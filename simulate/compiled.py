@@ -1,6 +1,8 @@
 """Compile the step loop ahead of any vehicle: its argument types, without a vehicle's data.
 
-numba compiles :func:`simulate.core.run` for the *types* of its arguments
+numba compiles the step loop (:func:`simulate.core.loop`, which
+:func:`simulate.core.run` and :func:`simulate.core.run_audited` both call, with
+arguments of the same types) for the *types* of its arguments
 (each array's dtype, rank and layout; each scalar's type), not for their
 values, and caches the machine code beside the source. Every model
 :func:`simulate.inputs.build_model` makes has the same types: float64
@@ -39,7 +41,7 @@ def example_arguments() -> tuple:
 
 
 def compile_core() -> str:
-    """Compile (or load from numba's cache) :func:`simulate.core.run` for :func:`example_arguments`.
+    """Compile (or load from numba's cache) :func:`simulate.core.loop` for :func:`example_arguments`.
 
     Returns
     -------
@@ -50,6 +52,19 @@ def compile_core() -> str:
 
     from simulate import core
 
-    sig = tuple(numba.typeof(a) for a in example_arguments())
-    core.run.compile(sig)
-    return str(core.run.signatures[-1])
+    sig = tuple(numba.typeof(a) for a in loop_arguments(*example_arguments()))
+    core.loop.compile(sig)
+    return str(core.loop.signatures[-1])
+
+
+def loop_arguments(model, sched, sched_dt, phase_bounds_s, opts) -> tuple:
+    """The arguments :func:`simulate.core.run` passes to :func:`simulate.core.loop` for a run.
+
+    An audited run (:func:`simulate.core.run_audited`) passes the same types: its
+    ``engine.nc`` reference is the same five float64 arrays as the unaudited
+    placeholder, and ``audited`` is a bool either way.
+    """
+    from simulate import audit_loop, core
+
+    chk, prev = audit_loop.new_state(phase_bounds_s.shape[0] - 1)
+    return model, sched, sched_dt, phase_bounds_s, opts, core._NO_REFERENCE, chk, prev, False

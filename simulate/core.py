@@ -26,7 +26,13 @@ each compiled inline, in this order:
    loss at the line pressure and the gear efficiency;
 6. shafts and vehicle are advanced by explicit Euler, and every energy term
    is accumulated from the same torques and forces with the step-mean speed,
-   so the energy balance closes to rounding.
+   so the energy balance closes to rounding;
+7. in an audited run (:func:`run_audited`), the step is checked against things
+   other than that ledger (:mod:`simulate.audit_loop`).
+
+Durations the loop counts by adding the step, and the shift controller's decision
+times, are compared with their thresholds within ``stages.CLOCK_TOL_S``: an event
+that falls on a threshold in exact arithmetic happens at every step.
 
 Sign and back-drive conventions
 -------------------------------
@@ -54,6 +60,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from simulate import audit_loop as al
 from simulate import stages as st
 from simulate.params import STEP_S_RANGE
 from simulate.lookup import at, at2, bilinear, bilinear3, interp1_row, locate, slope
@@ -75,19 +82,6 @@ TRACE_NAMES = (
 )
 (T_TIME, T_TGT, T_V, T_NE, T_NT, T_GEAR, T_SLIP, T_TE, T_TTB, T_TOUT, T_LOCK, T_FMAP, T_FTOT,
  T_CUM, T_PEDAL, T_BRAKE, T_LP, T_DIST, T_CUT, T_PDEM) = range(len(TRACE_NAMES))
-N_BASE_TRACE = len(TRACE_NAMES)
-#: channels of the post-run audit (``simulate.audit``), appended after the traced ones: values of
-#: the step as the loop applied them (shaft speeds in rad/s at the start and end of the step);
-#: they never reach ``traces/*.nc`` (the fuel cut is the traced ``fuel_cut``)
-AUDIT_TRACE_NAMES = (
-    "speed_end_mps", "engine_speed_radps", "engine_speed_end_radps", "turbine_speed_radps",
-    "turbine_speed_end_radps", "overall_ratio", "in_gear", "shifting",
-    "accessory_torque_Nm", "impeller_torque_Nm", "lockup_clutch_torque_Nm", "shift_clutch_torque_Nm",
-    "gear_input_torque_Nm", "spin_torque_Nm", "pump_torque_Nm", "gear_efficiency",
-    "road_load_A_N", "road_load_B_N", "road_load_C_N", "fuel_accel_g_per_s", "fuel_tipin_g_per_s",
-    "impeller_stiffness_Nm_s", "fuel_torque_Nm",
-)
-TRACE_NAMES = TRACE_NAMES + AUDIT_TRACE_NAMES
 N_TRACE = len(TRACE_NAMES)
 
 # ---- run options (opts array) -----------------------------------------------------------
@@ -169,13 +163,6 @@ def record(trace, row, t, tgt0, v, n_e, w_t0, w_e, gear, t_e, t_tb, t_out, locke
 
 
 @njit(cache=True, error_model="numpy")
-def record_audit(trace, row, values):
-    """Write the audit channels of one row (``AUDIT_TRACE_NAMES``, in order) after the traced ones."""
-    for j in range(len(values)):
-        trace[row, N_BASE_TRACE + j] = values[j]
-
-
-@njit(cache=True, error_model="numpy")
 def allocate(dt, phase_bounds_s, opts):
     """Steps, phases, trace interval and the zeroed ledger and trace of a run; refuses a step
     outside ``STEP_S_RANGE`` (a step set directly in the scalars, past the setting's own check)."""
@@ -211,12 +198,38 @@ def decide_gear(m, p, gear, v, p_dem, time_in_gear, w_e, w_t0, w_e_prev, dt):
     """
     slip_rpm = max(0.0, w_e - w_t0) * RPM_PER_RADPS
     rise_rpm = max(0.0, w_e - w_e_prev) / dt * p.decision_interval_s * RPM_PER_RADPS
+    # the time in gear is a sum of steps: one that equals the strategy's minimum in exact arithmetic
+    # (the decisions fall on the controller's own clock) must not fall a few ulp short at one step
+    # and not at another (st.CLOCK_TOL_S)
     return choose_gear(p, m.ratio, m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.su_p, m.su_v, m.su_len, m.sd_p, m.sd_v,
-                       m.sd_len, gear, v, p_dem, time_in_gear, slip_rpm, rise_rpm)
+                       m.sd_len, gear, v, p_dem, time_in_gear + st.CLOCK_TOL_S, slip_rpm, rise_rpm)
+
+
+#: the engine.nc reference of an unaudited run (never read: one compiled loop serves both)
+_NO_REFERENCE = (np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.zeros((2, 2)), np.zeros(2), np.zeros(2))
+
+
+def run(m, sched, sched_dt, phase_bounds_s, opts):
+    """Simulate one run without the audit's checks (:func:`loop`); returns ``(acc, trace)``."""
+    chk, prev = al.new_state(phase_bounds_s.shape[0] - 1)
+    acc, trace = loop(m, sched, sched_dt, phase_bounds_s, opts, _NO_REFERENCE, chk, prev, False)
+    return acc, trace
+
+
+def run_audited(m, reference, sched, sched_dt, phase_bounds_s, opts):
+    """Simulate one run with the audit's checks of every step (:func:`simulate.audit_loop.check_step`).
+
+    ``reference`` is ``engine.nc`` as the audit read it, ``(speed_rpm, torque_Nm,
+    fuel_g_per_s(speed, torque), max_torque_Nm, motoring_torque_Nm)`` (C-contiguous float
+    arrays); returns ``(acc, trace, chk)``, ``chk`` the per-segment sums ``audit_loop.CHK_NAMES``.
+    """
+    chk, prev = al.new_state(phase_bounds_s.shape[0] - 1)
+    acc, trace = loop(m, sched, sched_dt, phase_bounds_s, opts, reference, chk, prev, True)
+    return acc, trace, chk
 
 
 @njit(cache=True, error_model="numpy")
-def run(m, sched, sched_dt, phase_bounds_s, opts):
+def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     """Simulate one run: the stages of :mod:`simulate.stages` in order, every step.
 
     Parameters
@@ -229,6 +242,8 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
         Phase boundaries [s]; the run lasts until the last one.
     opts : ndarray
         Run options, see :func:`default_options`.
+    ref, chk, prev, audited : tuple, ndarray, ndarray, bool
+        The audit's reference, sums and state (:func:`run_audited`); checks only if ``audited``.
 
     Returns
     -------
@@ -237,8 +252,7 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
     trace : ndarray, shape (n_records, N_TRACE)
         Columns ``TRACE_NAMES``, every ``opts[O_TRACE_EVERY]`` steps.
     """
-    # the model's arrays as locals: reading a named-tuple field in the loop costs a refcount update
-    p = m.scalars
+    p = m.scalars  # the model's arrays as locals: a named-tuple field read in the loop costs a refcount update
     e_n, e_t, e_fuel, e_tmax, e_tmot, ratio = m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.e_tmot, m.ratio
     c_sr, c_k, c_tr = m.c_sr, m.c_k, m.c_tr
     ef_n, ef_t, ef, sp_p, sp_n, sp, pu_p, pu_n, pu = m.ef_n, m.ef_t, m.ef, m.sp_p, m.sp_n, m.sp, m.pu_p, m.pu_n, m.pu
@@ -253,7 +267,7 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
     pedal_off = cut_time = tip_mass = a_f = f_drive_prev = lu_frac = lu_ref = a_prev = spin_prev = pump_prev = 0.0
     flare_t0, p_filt, lu_sign, tr_prev, eff_prev, ph = -1e30, p.accessory_load_W, 1.0, 1.0, 0.95, 0
     tgt1 = drv1 = target_mps(sched, sched_dt, 0.0)  # the view's ends are the schedule's
-
+    r_n, r_t, r_fuel, r_tmax, r_tmot = ref
     for k in range(n_steps):
         t = k * dt
         while ph < n_ph - 1 and t >= phase_bounds_s[ph + 1] - 1e-9:
@@ -275,7 +289,7 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
         pedal_off = 0.0 if u > 0.0 else pedal_off + dt
         # ---- shift controller
         p_dem, p_filt = st.shift_power_demand_W(p, wot, drv1, a_tgt, u, v, G, p_filt, dt)
-        if not shifting and t >= next_decision - 1e-12:
+        if not shifting and t >= next_decision - st.CLOCK_TOL_S:
             next_decision += p.decision_interval_s
             new = decide_gear(m, p, gear, v, p_dem, time_in_gear, w_e, w_t0, w_e_prev, dt)
             if new != gear:
@@ -341,18 +355,17 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
         f_out = t_out / r
         v1, f_a, f_bb, f_cc, f_b, w_t1 = st.vehicle_step(p, v, t_out, f_b, tied, G, w_t, t_tb, t_cl, t_c, dt)
         # ---- audit
-        f_tot, vm = st.audit_step(acc, ph, p, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G,
-                                  (t_e, t_acc, t_imp, t_tb, t_cl, t_c, t_in, t_spin, t_pump, t_out),
+        torques = (t_e, t_acc, t_imp, t_tb, t_cl, t_c, t_in, t_spin, t_pump, t_out)
+        f_tot, vm = st.audit_step(acc, ph, p, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques,
                                   (f_a, f_bb, f_cc, f_b), (f_map, f_accel, f_tip), tgt1, dfco, locked, dt)
+        if audited:
+            al.check_step(chk, prev, ph, p, r_n, r_t, r_fuel, r_tmax, r_tmot, not neutral, shifting, v, v1, w_e,
+                          w_e1, w_t0, w_t1, G, torques, f_a, f_b, eff_prev, k_w, t_fuel, f_map, dfco, dt)
         cum_fuel += f_tot * dt
         dist += vm * dt
         if k % every == 0:
             record(trace, k // every, t, tgt0, v, n_e, w_t0, w_e, gear, t_e, t_tb, t_out, locked, f_map, f_tot,
                    cum_fuel - f_tot * dt, t_cmd, t_max, f_b, lp, dist - vm * dt, dfco, p_dem)
-            record_audit(trace, k // every, (
-                v1, w_e, w_e1, w_t0, w_t1, G, 0.0 if neutral else 1.0, 1.0 if shifting else 0.0,
-                t_acc, t_imp, t_cl, t_c, t_in, t_spin, t_pump, eff_prev,
-                f_a, f_bb, f_cc, f_accel, f_tip, k_w, t_fuel))
         # ---- advance
         a_prev = (v1 - v) / dt
         a_f = st.accel_filter_mps2(p, a_f, a_prev, dt)
@@ -377,11 +390,12 @@ def _invalidate_stale_cache() -> None:
     """
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for name in ("core.py", "stages.py", "shift.py", "lookup.py", "scalars.py", "params.py", "inputs.py"):
+    for name in ("core.py", "stages.py", "audit_loop.py", "shift.py", "lookup.py", "scalars.py", "params.py",
+                 "inputs.py"):
         h.update((here / name).read_bytes())
     digest = h.hexdigest()
     try:
-        cache_dir = Path(run._cache._cache_path)
+        cache_dir = Path(loop._cache._cache_path)
     except AttributeError:  # caching unavailable: nothing to invalidate
         return
     marker = cache_dir / "simulate-sources.sha256"
@@ -390,7 +404,7 @@ def _invalidate_stale_cache() -> None:
             return
     except OSError:
         pass
-    for pattern in ("core.*.nb[ic]", "stages.*.nb[ic]", "shift.*.nb[ic]", "lookup.*.nb[ic]"):
+    for pattern in ("core.*.nb[ic]", "stages.*.nb[ic]", "audit_loop.*.nb[ic]", "shift.*.nb[ic]", "lookup.*.nb[ic]"):
         for f in cache_dir.glob(pattern):
             f.unlink(missing_ok=True)
     try:

@@ -63,19 +63,22 @@ def test_every_model_array_is_declared_with_its_rank(real_arguments):
 
 
 def test_a_real_run_after_compile_core_adds_no_specialisation(real_arguments):
-    """In a new process: compile_core, then a real run; the dispatcher holds one signature."""
+    """In a new process: compile_core, then a real run unaudited and audited; the loop holds one signature."""
     code = (
         "import sys; sys.path.insert(0, 'tests')\n"
         "import numpy as np\n"
         "import simfixtures as fx, tempfile\n"
         "from pathlib import Path\n"
-        "from simulate import compiled, core, inputs\n"
+        "from simulate import audit, compiled, core, inputs\n"
         "from simulate.params import SimulationParameters\n"
         "compiled.compile_core()\n"
         "p = SimulationParameters()\n"
-        "m = inputs.load_derived(fx.write_derived(Path(tempfile.mkdtemp())), fx.SETUP, p).model(fx.SETUP, 'heavy', p)\n"
+        "d = fx.write_derived(Path(tempfile.mkdtemp()))\n"
+        "m = inputs.load_derived(d, fx.SETUP, p).model(fx.SETUP, 'heavy', p)\n"
         "core.run(m, np.zeros(3), 1.0, np.array([0.0, 2.0]), core.default_options())\n"
-        "print(len(core.run.signatures))\n"
+        "ref = audit.read_engine_reference(d / 'engine.nc').arrays\n"
+        "core.run_audited(m, ref, np.zeros(3), 1.0, np.array([0.0, 2.0]), core.default_options())\n"
+        "print(len(core.loop.signatures))\n"
     )
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
