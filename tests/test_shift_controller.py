@@ -143,7 +143,7 @@ def test_cruise_torque_swing_is_the_schedules_own(derived_dir):
     """On the steady stretches of US06 (target within 1 mph for 10 s) the engine torque swings
     because the schedule's 1 Hz samples accelerate and decelerate; the swing the driver adds of
     its own is small. Expected: the torque the schedule itself asks, (m_d a_sched + F_RL(v_sched))
-    r / (G η), from the traced target, gear ratio and efficiency; the model's std within 15 % of
+    r / (G η), from the traced target and gear, η the stretch's median engine-to-wheel torque ratio over G; the model's std within 15 % of
     it on every stretch without a shift. (A feed-forward of twice the target acceleration makes it fail;
     a PI gain of 4x does not: the PI carries little of the swing.)"""
     model, _ = _model(derived_dir)
@@ -155,19 +155,22 @@ def test_cruise_torque_swing_is_the_schedules_own(derived_dir):
     t = tr["time_s"].to_numpy()
     tgt = tr["target_speed_mps"].to_numpy()
     a = np.gradient(tgt, t)
-    G = tr["overall_ratio"].to_numpy()
+    G = model.ratio[tr["gear"].to_numpy().astype(int) - 1]
     md = p.mass_kg + (p.engine_inertia_kgm2 + p.impeller_inertia_kgm2 + p.turbine_inertia_kgm2) * G**2 \
         / p.rolling_radius_m**2
     rl = p.road_load_A_N + p.road_load_B_N_per_mps * tgt + p.road_load_C_N_per_mps2 * tgt**2
-    asked = (md * a + rl) * p.rolling_radius_m / (G * tr["gear_efficiency"].to_numpy())
+    t_e, t_out = tr["engine_torque_Nm"].to_numpy(), tr["trans_output_torque_Nm"].to_numpy()
     coarse = dg.thin_to_seconds(tr)
     n = 0
     for t0, t1 in dg.steady_stretches(coarse["time_s"], coarse["target_speed_mps"]):
         sel = (t >= t0 + dg.STEADY_SETTLE_S) & (t < t1)
         if np.ptp(tr["gear"].to_numpy()[sel]) > 0:
             continue
-        model_std = tr["engine_torque_Nm"].to_numpy()[sel].std()
-        assert model_std == pytest.approx(asked[sel].std(), rel=0.15), (t0, t1)
+        # the driveline's efficiency engine -> wheels on the stretch, one number (its median): the
+        # swing asked is then the schedule's alone, (m_d a + F_RL) r / (G eta)
+        eta = np.median(t_out[sel] / (t_e[sel] * G[sel]))
+        asked = (md[sel] * a[sel] + rl[sel]) * p.rolling_radius_m / (G[sel] * eta)
+        assert t_e[sel].std() == pytest.approx(asked.std(), rel=0.15), (t0, t1)
         n += 1
     assert n >= 2
 
