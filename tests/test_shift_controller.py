@@ -168,7 +168,8 @@ def test_cruise_torque_swing_is_the_schedules_own(derived_dir):
             continue
         # the driveline's efficiency engine -> wheels on the stretch, one number (its median): the
         # swing asked is then the schedule's alone, (m_d a + F_RL) r / (G eta)
-        eta = np.median(t_out[sel] / (t_e[sel] * G[sel]))
+        pos = sel & (t_e > 0.0)  # a closed-pedal instant carries no drive efficiency
+        eta = np.median(t_out[pos] / (t_e[pos] * G[pos]))
         asked = (md[sel] * a[sel] + rl[sel]) * p.rolling_radius_m / (G[sel] * eta)
         assert t_e[sel].std() == pytest.approx(asked.std(), rel=0.15), (t0, t1)
         n += 1
