@@ -140,6 +140,22 @@ class ReportConfig(_Block):
     band_pct: PositiveFloat = Field(3.0, description="The +/- band the verdict counts phases within [%].")
 
 
+class UncertaintyConfig(_Block):
+    """Propagation of the raw data's scatter (``docs/uncertainty.md``, ``pipeline/uncertainty.py``)."""
+
+    replicates: Annotated[int, Field(ge=2)] = Field(
+        200, description="Replicates of the joint set (every input resampled): the 95 % interval [-].")
+    replicates_per_input: Annotated[int, Field(ge=2)] = Field(
+        50, description="Replicates of each one-at-a-time set (one input resampled): the variance shares [-].")
+    seed: Annotated[int, Field(ge=0)] = Field(
+        20150114, description="Seed of every draw; replicate r of input i draws from (seed, r, i) [-].")
+    batch_size: Annotated[int, Field(ge=1)] = Field(
+        25, description="Replicates per Snakemake job [-].")
+    in_report: bool = Field(
+        False, description="The report shows intervals and sensitivities (runs the uncertainty jobs first); "
+                           "false keeps the report's cold build fast [-].")
+
+
 class WorkflowConfig(_Block):
     """Everything ``config/config.yaml`` may hold, with its defaults."""
 
@@ -153,6 +169,7 @@ class WorkflowConfig(_Block):
     driveline: DrivelineConfig = DrivelineConfig()
     simulate: SimulateConfig = SimulateConfig()
     report: ReportConfig = ReportConfig()
+    uncertainty: UncertaintyConfig = UncertaintyConfig()
 
 
 #: the defaults, for the pipeline's functions and tests

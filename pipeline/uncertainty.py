@@ -1,0 +1,608 @@
+"""Uncertainty of the derived inputs: resample each raw file, rerun its derivation.
+
+Each resampled input (:data:`INPUTS`) is one kit file whose scatter the
+pipeline sees. A *replicate* of that file keeps its rows, setpoints and file
+lines and redraws the measured values the scatter allows:
+
+* **residual bootstrap** (most stand and vehicle files): the measured value is
+  split into a smooth fit over its setpoints (the pipeline's own fit where it
+  has one) plus a residual; a replicate is the fit plus residuals drawn with
+  replacement from the same group (gear, oil temperature, line pressure, run),
+  inflated by :math:`\\sqrt{n/(n-p)}` for the degrees of freedom the fit used;
+* **case bootstrap** (files of whole repeated tests: ``fuel_meter``,
+  ``accessory_load``): whole tests drawn with replacement.
+
+A replicate of the derived set (``engine.nc``, ``transmission.nc``,
+``torque_converter.nc``, ``vehicle.json``) is then made by the same pipeline
+functions, with the same arguments, as the workflow's rule scripts
+(:func:`derive_set`; ``workflow/scripts/engine_map.py`` and the others):
+only the inputs downstream of a resampled file are rederived, the rest are the
+nominal files. Drawing is keyed by ``(seed, replicate, input)``
+(:func:`input_rng`), so the joint replicate ``r`` combines exactly the
+one-at-a-time draws ``r`` of each input.
+
+What each resampling represents and what it does not cover is in
+``docs/uncertainty.md``.
+
+References
+----------
+Efron, B. and Tibshirani, R. J. (1993), *An Introduction to the Bootstrap*,
+Chapman & Hall, ch. 9 (bootstrapping regression: cases and residuals) and
+ch. 13 (percentile intervals). Davison, A. C. and Hinkley, D. V. (1997),
+*Bootstrap Methods and their Application*, Cambridge, sec. 6.2.3 (residuals
+inflated for leverage).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import shutil
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from pipeline import engine_map as em
+from pipeline import inertia as inertia_mod
+from pipeline.accessories import accessory_part
+from pipeline.errors import PipelineError
+from pipeline.fuel_meter import fuel_meter_part
+from pipeline.line_pressure import braked_stop_mask, line_pressure_fit, pressure_for_gear
+from pipeline.provenance import write_json, write_netcdf
+from pipeline.readers import read
+from pipeline.road_load import coast_spin_force, road_load_part, split_runs
+from pipeline.torque_converter import converter_table
+from pipeline.transmission import SETPOINT_TOL, setpoints, transmission_tables
+
+#: derived files of one set, as the simulator reads them (simulate.inputs.load_derived)
+DERIVED_FILES = ("engine.nc", "transmission.nc", "torque_converter.nc", "vehicle.json", "simulation.json")
+#: polynomial degrees of the smooth fits that split measured values into fit + residual
+ENGINE_FUEL_DEGREE = 4
+MOTORING_DEGREE = 2
+TRANS_EFF_DEGREE = 2
+SPIN_DEGREE = 2
+CONVERTER_DEGREE = 3
+COAST_DEGREE = 5
+
+
+# ---------------------------------------------------------------- the two bootstraps
+
+
+def polynomial_fit(columns: Sequence[np.ndarray], y: np.ndarray, degree: int) -> tuple[np.ndarray, int]:
+    """Least-squares polynomial of total ``degree`` in the columns (each scaled to unit range).
+
+    Returns
+    -------
+    fitted : ndarray
+        The fit at the data [same unit as ``y``].
+    n_terms : int
+        Coefficients fitted (lowered with the degree until the points determine them all).
+    """
+    y = np.asarray(y, float)
+    xs = []
+    for c in columns:
+        c = np.asarray(c, float)
+        span = np.ptp(c)
+        xs.append((c - c.mean()) / span if span > 0 else np.zeros_like(c))
+    for d in range(int(degree), -1, -1):
+        terms = [np.ones_like(y)]
+        for k in range(1, d + 1):
+            if len(xs) == 1:
+                terms.append(xs[0] ** k)
+            else:
+                for i in range(k + 1):
+                    terms.append(xs[0] ** (k - i) * xs[1] ** i)
+        a = np.column_stack(terms)
+        if a.shape[1] < y.size and np.linalg.matrix_rank(a) == a.shape[1]:
+            coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+            return a @ coef, a.shape[1]
+    return np.full_like(y, y.mean()), 1
+
+
+def residual_bootstrap(y, fitted, rng: np.random.Generator, *, n_params: int = 0, groups=None,
+                       relative: bool = False) -> np.ndarray:
+    """New values at the same points: the fit plus residuals drawn with replacement within each group.
+
+    Parameters
+    ----------
+    y, fitted : array_like
+        Measured values and the smooth fit at the same points.
+    rng : numpy.random.Generator
+        The draw.
+    n_params : int, optional
+        Coefficients the fit used in each group (the residuals are inflated by
+        :math:`\\sqrt{n/(n-p)}`, n points of the group).
+    groups : array_like, optional
+        Residuals are exchanged only within a group (default: one group).
+    relative : bool, optional
+        Residuals as fractions of the fit, :math:`y^* = f (1 + e^*)`, for
+        scatter that grows with the value (fuel flow).
+
+    Returns
+    -------
+    ndarray
+        :math:`y^*_i = f_i + e^*_i`, :math:`e^*` drawn from the group's residuals.
+
+    Notes
+    -----
+    The residual bootstrap of Efron & Tibshirani (1993), sec. 9.5; the
+    inflation of Davison & Hinkley (1997), eq. 6.9, with the mean leverage p/n.
+    """
+    y = np.asarray(y, float)
+    f = np.asarray(fitted, float)
+    g = np.zeros(y.size, int) if groups is None else pd.factorize(np.asarray(groups), sort=True)[0]
+    out = y.copy()
+    for k in np.unique(g):
+        idx = np.flatnonzero(g == k)
+        n = idx.size
+        if n <= n_params or n < 2:
+            continue  # too few points to tell scatter from the fit: kept as measured
+        e = (y[idx] / f[idx] - 1.0) if relative else (y[idx] - f[idx])
+        e = e * np.sqrt(n / (n - n_params))
+        draw = e[rng.integers(0, n, n)]
+        out[idx] = f[idx] * (1.0 + draw) if relative else f[idx] + draw
+    return out
+
+
+def case_bootstrap(groups, rng: np.random.Generator, strata=None) -> list[np.ndarray]:
+    """Whole groups (tests, runs) drawn with replacement, within each stratum.
+
+    Returns
+    -------
+    list of ndarray
+        Row positions of each drawn group, in draw order.
+    """
+    g = np.asarray(groups)
+    s = np.zeros(g.size, int) if strata is None else pd.factorize(np.asarray(strata), sort=True)[0]
+    out = []
+    for k in np.unique(s):
+        names = pd.unique(g[s == k])
+        for j in rng.integers(0, names.size, names.size):
+            out.append(np.flatnonzero((g == names[j]) & (s == k)))
+    return out
+
+
+# ---------------------------------------------------------------- one resampler per kit file
+
+
+def _setpoint_groups(df: pd.DataFrame, cols: Sequence[str]) -> np.ndarray:
+    """One group label per row: the setpoints (nominal values) of ``cols``, as the transmission method snaps them."""
+    keys = []
+    for c in cols:
+        if c in SETPOINT_TOL:
+            rel, ab = SETPOINT_TOL[c]
+            keys.append(setpoints(df[c].to_numpy(float), rel_tol=rel, abs_tol=ab)[1].astype(str))
+        else:
+            keys.append(df[c].astype(str).to_numpy())
+    return np.array(["|".join(t) for t in zip(*keys)])
+
+
+def resample_engine_map(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
+    """Fuel of the firing points about a smooth fuel-per-revolution surface (relative residuals, all points
+    exchangeable); motoring torque about a quadratic in speed."""
+    out = df.copy()
+    kind = df["kind"].astype(str).to_numpy()
+    firing = kind != "motoring"
+    s, t, q = (df.loc[firing, c].to_numpy(float) for c in ("speed_rpm", "torque_Nm", "fuel_g_per_s"))
+    surface, d = em.fit_fuel_surface(s, t, q, ENGINE_FUEL_DEGREE)
+    out.loc[firing, "fuel_g_per_s"] = residual_bootstrap(q, surface(s, t), rng, n_params=(d + 1) * (d + 2) // 2,
+                                                         relative=True)
+    mot = ~firing
+    if mot.sum() > MOTORING_DEGREE + 2:
+        ms, mt = df.loc[mot, "speed_rpm"].to_numpy(float), df.loc[mot, "torque_Nm"].to_numpy(float)
+        fit, p = polynomial_fit([ms], mt, MOTORING_DEGREE)
+        out.loc[mot, "torque_Nm"] = residual_bootstrap(mt, fit, rng, n_params=p)
+    return out
+
+
+def resample_spindown(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
+    """Speed over the fit window about the pipeline's own fitted spin-down (inertia.fit_spindown_inertia)."""
+    out = df.copy()
+    t, n, q = (df[c].to_numpy(float) for c in ("time_s", "speed_rpm", "torque_Nm"))
+    fit = inertia_mod.fit_spindown_inertia(t, n, q, ctx["end_speed_rpm"])
+    w = slice(fit.start_index, fit.end_index + 1)
+    sim = inertia_mod.simulate_spindown(t[w], q[w], fit.inertia_kgm2, fit.speed0_rpm)
+    new = n.copy()
+    new[w] = residual_bootstrap(n[w], sim, rng, n_params=2)
+    out["speed_rpm"] = new
+    return out
+
+
+def resample_trans_efficiency(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
+    """Output torque about a quadratic surface in input speed and torque, per gear, oil temperature and pressure."""
+    out = df.copy()
+    groups = _setpoint_groups(df, ["gear", "oil_temp_C", "line_pressure_bar"])
+    y = df["output_torque_Nm"].to_numpy(float)
+    new = y.copy()
+    for g in np.unique(groups):
+        i = np.flatnonzero(groups == g)
+        fit, p = polynomial_fit([df["input_speed_rpm"].to_numpy(float)[i], df["input_torque_Nm"].to_numpy(float)[i]],
+                                y[i], TRANS_EFF_DEGREE)
+        new[i] = residual_bootstrap(y[i], fit, rng, n_params=p)
+    out["output_torque_Nm"] = new
+    return out
+
+
+def resample_trans_spin(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
+    """Spin-loss torque about a quadratic in input speed, per gear, oil temperature and pressure."""
+    out = df.copy()
+    groups = _setpoint_groups(df, ["gear", "oil_temp_C", "line_pressure_bar"])
+    y = df["loss_torque_Nm"].to_numpy(float)
+    new = y.copy()
+    for g in np.unique(groups):
+        i = np.flatnonzero(groups == g)
+        fit, p = polynomial_fit([df["input_speed_rpm"].to_numpy(float)[i]], y[i], SPIN_DEGREE)
+        new[i] = residual_bootstrap(y[i], fit, rng, n_params=p)
+    out["loss_torque_Nm"] = new
+    return out
+
+
+def resample_converter(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
+    """Input and output torque about cubics in speed ratio (the input speed is held)."""
+    out = df.copy()
+    sr = df["speed_ratio"].to_numpy(float)
+    for col in ("input_torque_Nm", "output_torque_Nm"):
+        y = df[col].to_numpy(float)
+        fit, p = polynomial_fit([sr], y, CONVERTER_DEGREE)
+        out[col] = residual_bootstrap(y, fit, rng, n_params=p)
+    return out
+
+
+def resample_line_pressure(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
+    """Pressure about the pipeline's own per-gear fit (line_pressure.line_pressure_fit); braked stops among
+    themselves."""
+    out = df.copy()
+    part, _ = line_pressure_fit(df, ctx["n_gears"], n_breakpoints=ctx["line_pressure_breakpoints"])
+    gear = df["gear"].to_numpy()
+    torque = df["engine_torque_Nm"].to_numpy(float)
+    y = df["line_pressure_bar"].to_numpy(float)
+    stop = braked_stop_mask(gear, df["brake"].to_numpy(), torque)
+    fit = y.copy()
+    for g in np.unique(gear[~stop]):
+        sel = (gear == g) & ~stop
+        fit[sel] = pressure_for_gear(part["line_pressure"], int(g), torque[sel])
+    fit[stop] = np.median(y[stop]) if stop.any() else fit[stop]
+    n_bp = ctx["line_pressure_breakpoints"]
+    groups = np.where(stop, "stop", gear.astype(str))
+    out["line_pressure_bar"] = residual_bootstrap(y, fit, rng, n_params=n_bp, groups=groups)
+    return out
+
+
+def resample_coastdown(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
+    """Speed about a smooth polynomial in time, per run."""
+    out = df.copy()
+    y = df["vehicle_speed_mph"].to_numpy(float)
+    t = df["time_s"].to_numpy(float)
+    run = df["run"].to_numpy() if "run" in df.columns else None
+    tw = df["test_weight"].astype(str).to_numpy()
+    new = y.copy()
+    for idx in split_runs(t, None if run is None else np.char.add(tw, np.asarray(run).astype(str))):
+        fit, p = polynomial_fit([t[idx]], y[idx], COAST_DEGREE)
+        new[idx] = residual_bootstrap(y[idx], fit, rng, n_params=p)
+    out["vehicle_speed_mph"] = new
+    return out
+
+
+def resample_fuel_meter(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
+    """Whole tests (rows) drawn with replacement."""
+    rows = case_bootstrap(np.arange(len(df)), rng)
+    return df.iloc[np.concatenate(rows)]
+
+
+def resample_accessories(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
+    """Whole tests drawn with replacement within each test weight; a test drawn twice gets a suffix."""
+    ids = df["test_id"].astype(str).to_numpy()
+    parts = []
+    for k, rows in enumerate(case_bootstrap(ids, rng, strata=df["test_weight"].astype(str).to_numpy())):
+        part = df.iloc[rows].copy()
+        part["test_id"] = part["test_id"].astype(str) + f"#{k}"
+        parts.append(part)
+    return pd.concat(parts)
+
+
+@dataclasses.dataclass(frozen=True)
+class ResampledInput:
+    """One kit file whose scatter is propagated: its kit kind, its resampler and what it rederives."""
+
+    name: str
+    kind: str
+    resample: Callable[[pd.DataFrame, np.random.Generator, Mapping], pd.DataFrame]
+    method: str
+
+
+#: every resampled input, in derivation order (docs/uncertainty.md explains each)
+INPUTS = (
+    ResampledInput("engine_map", "engine_map", resample_engine_map, "residual bootstrap (fuel, motoring torque)"),
+    ResampledInput("engine_spindown", "engine_spindown", resample_spindown, "residual bootstrap (speed)"),
+    ResampledInput("trans_efficiency", "trans_efficiency", resample_trans_efficiency,
+                   "residual bootstrap per gear, temperature, pressure"),
+    ResampledInput("trans_spin_loss", "trans_spin_loss", resample_trans_spin,
+                   "residual bootstrap per gear, temperature, pressure"),
+    ResampledInput("torque_converter", "torque_converter", resample_converter, "residual bootstrap (torques)"),
+    ResampledInput("line_pressure", "line_pressure", resample_line_pressure, "residual bootstrap per gear"),
+    ResampledInput("coastdown_drive", "coastdown_drive", resample_coastdown, "residual bootstrap per run"),
+    ResampledInput("fuel_meter", "fuel_meter", resample_fuel_meter, "case bootstrap of tests"),
+    ResampledInput("accessory_load", "accessory_load", resample_accessories, "case bootstrap of tests"),
+)
+INPUT_NAMES = tuple(i.name for i in INPUTS)
+JOINT = "joint"
+
+
+def input_rng(seed: int, replicate: int, name: str) -> np.random.Generator:
+    """The draw of one input in one replicate: the same in the joint and in the one-at-a-time set."""
+    return np.random.default_rng([int(seed), int(replicate), INPUT_NAMES.index(name)])
+
+
+def inputs_of_set(set_name: str, present: Sequence[str]) -> list[str]:
+    """Inputs a set resamples: all present ones (``joint``) or the one it is named after."""
+    if set_name == JOINT:
+        return list(present)
+    if set_name not in INPUT_NAMES:
+        raise ValueError(f"an uncertainty set is '{JOINT}' or one of {', '.join(INPUT_NAMES)}, found {set_name!r}")
+    return [set_name]
+
+
+def present_inputs(kit) -> list[str]:
+    """The resampled inputs this kit has a file for."""
+    return [i.name for i in INPUTS if kit.has(i.kind)]
+
+
+def resample_frames(kit, names: Sequence[str], seed: int, replicate: int, ctx: Mapping,
+                    frames: Mapping[str, pd.DataFrame] | None = None) -> dict[str, pd.DataFrame]:
+    """The kit's files of ``names``, each resampled with its own draw of ``replicate``."""
+    by_name = {i.name: i for i in INPUTS}
+    out = {}
+    for name in names:
+        spec = by_name[name]
+        df = frames[spec.kind] if frames is not None and spec.kind in frames else read(kit, spec.kind)[0]
+        out[spec.kind] = spec.resample(df, input_rng(seed, replicate, name), ctx)
+    return out
+
+
+# ---------------------------------------------------------------- the derivation, as the rule scripts run it
+
+
+#: which derived pieces each kit file feeds (directly or through another piece)
+_FEEDS = {
+    "fuel_meter": {"fuel_meter", "engine"},
+    "engine_spindown": {"inertia", "engine"},
+    "engine_map": {"engine"},
+    "wot_dyno": {"engine"},
+    "line_pressure": {"line_pressure", "transmission"},
+    "trans_efficiency": {"transmission"},
+    "trans_spin_loss": {"transmission"},
+    "torque_converter": {"converter"},
+    "coastdown_drive": {"road_load"},
+    "accessory_load": {"accessories"},
+}
+
+
+def _affected(kinds) -> set[str]:
+    out = set()
+    for k in kinds:
+        out |= _FEEDS.get(k, set())
+    if out & {"engine", "transmission", "line_pressure"}:
+        out.add("road_load")  # the coastdown model uses the spin loss, line pressure and motoring torque
+    return out
+
+
+def derive_set(kit, frames: Mapping[str, pd.DataFrame], nominal_dir: str | Path, out_dir: str | Path,
+               ctx: Mapping) -> Path:
+    """Write one derived set into ``out_dir``: the pieces downstream of ``frames`` rederived, the rest nominal.
+
+    Parameters
+    ----------
+    kit : pipeline.kit.Kit
+        The kit.
+    frames : mapping
+        Kit kind -> replacement DataFrame (as :func:`pipeline.readers.read` returns it).
+    nominal_dir : path
+        ``derived/<vehicle>``: the nominal files and parts.
+    out_dir : path
+        Where ``engine.nc``, ``transmission.nc``, ``torque_converter.nc``,
+        ``vehicle.json`` and ``simulation.json`` go (no provenance: a
+        replicate is described by its seed, replicate number and set).
+    ctx : mapping
+        The rules' parameters (:func:`derivation_context`).
+
+    Notes
+    -----
+    Each piece is made by the call its rule script makes, with the same
+    arguments: ``inertia.fit_spindown_inertia`` and ``inertia_entries``
+    (engine_inertia), ``engine_map.build_engine_map`` and ``engine_attributes``
+    (engine_map), ``transmission_tables`` (driveline_transmission),
+    ``converter_table`` (driveline_torque_converter), ``line_pressure_fit``,
+    ``coast_spin_force`` and ``road_load_part`` (driveline_road_load),
+    ``fuel_meter_part``, ``accessory_part``; ``vehicle.json`` merges the
+    parts in the order of ``ctx["parts"]`` (vehicle_json).
+    """
+    nominal_dir, out_dir = Path(nominal_dir), Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    todo = _affected(frames)
+    cfg = kit.config
+
+    def frame(kind):
+        return frames[kind] if kind in frames else read(kit, kind)[0]
+
+    parts = {}
+    for name in ctx["parts"]:
+        with open(nominal_dir / "parts" / f"{name}.json", encoding="utf-8") as f:
+            parts[name] = json.load(f)
+    if "fuel_meter" in todo:
+        parts["fuel_meter"] = fuel_meter_part(frame("fuel_meter"))
+    if "inertia" in todo:
+        df = frame("engine_spindown")
+        fit = inertia_mod.fit_spindown_inertia(df["time_s"], df["speed_rpm"], df["torque_Nm"], ctx["end_speed_rpm"])
+        tc = cfg.torque_converter
+        tc_total = inertia_mod.converter_inertia_kgm2(tc.mass_kg.value, tc.diameter_m.value, tc.inertia_k.value)
+        parts["inertia"] = {"inertia": inertia_mod.inertia_entries(fit.inertia_kgm2, tc_total,
+                                                                   tc.impeller_share.value)}
+    if "line_pressure" in todo:
+        parts["line_pressure"], _ = line_pressure_fit(frame("line_pressure"), cfg.transmission.n_gears,
+                                                      n_breakpoints=ctx["line_pressure_breakpoints"])
+    if "accessories" in todo:
+        acc = cfg.accessories
+        parts["accessories"], _ = accessory_part(frame("accessory_load"), acc.electrical_load_from.value,
+                                                 acc.alternator_efficiency.value, acc.mechanical_W.value)
+
+    if "engine" in todo:
+        write_netcdf(out_dir / "engine.nc", _engine(kit, frame, parts, ctx))
+    else:
+        shutil.copyfile(nominal_dir / "engine.nc", out_dir / "engine.nc")
+    if "transmission" in todo:
+        lp = frame("line_pressure")
+        p_range = (float(lp["line_pressure_bar"].min()), float(lp["line_pressure_bar"].max()))
+        tr = cfg.transmission
+        ds, _, _ = transmission_tables(frame("trans_efficiency"), frame("trans_spin_loss"), tr.gear_ratios.value,
+                                       tr.final_drive_ratio.value, pressure_range_bar=p_range,
+                                       **ctx["transmission"])
+        ds.attrs["line_pressure_range_logged_bar"] = f"{p_range[0]:g} to {p_range[1]:g}"
+        write_netcdf(out_dir / "transmission.nc", ds)
+    else:
+        shutil.copyfile(nominal_dir / "transmission.nc", out_dir / "transmission.nc")
+    if "converter" in todo:
+        tc = cfg.torque_converter
+        params = {**ctx["converter"], "backdrive_torque_ratio": tc.backdrive_torque_ratio.value,
+                  "backdrive_k_gain": tc.backdrive_k_gain.value, "coupling_k_multiple": tc.coupling_k_multiple.value}
+        ds, _ = converter_table(frame("torque_converter"), **params)
+        write_netcdf(out_dir / "torque_converter.nc", ds)
+    else:
+        shutil.copyfile(nominal_dir / "torque_converter.nc", out_dir / "torque_converter.nc")
+    if "road_load" in todo:
+        parts["road_load"] = _road_load(kit, frame, parts, out_dir, ctx)
+
+    merged = {}
+    for name in ctx["parts"]:
+        merged.update(parts[name])
+    write_json(out_dir / "vehicle.json", merged)
+    shutil.copyfile(nominal_dir / "simulation.json", out_dir / "simulation.json")
+    return out_dir
+
+
+def _engine(kit, frame, parts, ctx) -> xr.Dataset:
+    """engine.nc as workflow/scripts/engine_map.py makes it."""
+    eng = kit.config.engine
+    fuels = kit.config.fuels
+    map_fuel, veh_fuel = fuels[eng.map_fuel.value], fuels["vehicle"]
+    idle = eng.idle_fuel_g_per_s
+    ratio = float(parts["fuel_meter"]["fuel_meter_ratio"]) if idle.instrument == "fuel_meter" else None
+    idle_map = em.idle_fuel_on_map_basis(idle.value, instrument=idle.instrument,
+                                         fuel_lhv_MJ_per_kg=fuels[idle.fuel].lhv_MJ_per_kg.value,
+                                         map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
+                                         fuel_meter_ratio=ratio)
+    df, wot = frame("engine_map"), frame("wot_dyno")
+    r = em.build_engine_map(df, wot, idle_speed_rpm=eng.idle_speed_rpm.value, idle_fuel_map_g_per_s=idle_map,
+                            full_load_throttle_pct=eng.full_load_throttle_pct.value,
+                            map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
+                            vehicle_fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value, **ctx["grid"])
+    firing = df.loc[df["kind"].astype(str) != "motoring", "speed_rpm"]
+    keys = em.key_numbers(r.dataset, fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value,
+                          map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value, max_torque=r.max_torque,
+                          firing_speed_range_rpm=(float(firing.min()), float(firing.max())))
+    inertia = parts["inertia"]["inertia"]
+    ds = r.dataset
+    ds.attrs.update(em.engine_attributes(
+        r, title=f"{kit.config.name}: engine fuel map and torque curves", vehicle=kit.vehicle,
+        fuel_name=veh_fuel.name, fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value, map_fuel_name=map_fuel.name,
+        map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value, idle_speed_rpm=eng.idle_speed_rpm.value,
+        idle_fuel_map_g_per_s=idle_map, engine_inertia_kgm2=inertia["engine_kgm2"],
+        total_inertia_kgm2=inertia["total_kgm2"], displacement_L=eng.displacement_L.value,
+        full_load_throttle_pct=eng.full_load_throttle_pct.value, key_numbers_=keys))
+    return ds
+
+
+def _road_load(kit, frame, parts, out_dir: Path, ctx) -> dict:
+    """parts/road_load.json as workflow/scripts/driveline_road_load.py makes it."""
+    tr = kit.config.transmission
+    with xr.open_dataset(out_dir / "transmission.nc", engine="netcdf4") as f:
+        trans = f.load()
+    line_pressure = parts["line_pressure"]["line_pressure"]
+    radius = parts["rolling_radius"]["rolling_radius_m"]
+    t_coast = ctx["coast_engine_torque_Nm"]
+    if t_coast is None:
+        with xr.open_dataset(out_dir / "engine.nc", engine="netcdf4") as f:
+            mot_speed = f["speed_rpm"].to_numpy()
+            mot_torque = f["motoring_torque_Nm"].to_numpy()
+        coast_torque = lambda n: np.interp(n, mot_speed, mot_torque)  # noqa: E731 - as the rule script
+    else:
+        coast_torque = float(t_coast)
+    force, _ = coast_spin_force(trans, line_pressure, tr.gear_ratios.value, tr.final_drive_ratio.value, radius,
+                                oil_temp_C=ctx["oil_temp_C"], engine_torque_Nm=coast_torque)
+    weights = {n: (w.etw_lb.value, w.road_load_SI()) for n, w in kit.config.test_weights.items()}
+    part, _, _ = road_load_part(frame("coastdown_drive"), weights, force, mass_factor=ctx["mass_factor"])
+    return part
+
+
+def derivation_context(workflow_config, kit, parts: Sequence[str] | None = None) -> dict:
+    """The rules' parameters for :func:`derive_set` and the resamplers, from the validated workflow config."""
+    eng, drv = workflow_config.engine, workflow_config.driveline
+    return {
+        "grid": eng.grid_params(), "end_speed_rpm": eng.spindown_end_speed_rpm,
+        "transmission": drv.transmission_params(), "converter": drv.converter_params(),
+        "line_pressure_breakpoints": drv.line_pressure_breakpoints, "oil_temp_C": drv.oil_temp_C,
+        "mass_factor": drv.coast_mass_factor, "coast_engine_torque_Nm": drv.coast_engine_torque_Nm,
+        "n_gears": kit.config.transmission.n_gears,
+        "parts": list(parts or workflow_config.vehicle_json_parts
+                      or ["inertia", "fuel_meter", "rolling_radius", "line_pressure", "road_load", "shift_table",
+                          "accessories"]),
+    }
+
+
+# ---------------------------------------------------------------- summary of the replicate results
+
+
+def summarise(nominal: pd.DataFrame, replicates: pd.DataFrame, inputs: Sequence[str]) -> pd.DataFrame:
+    """Per test weight, cycle and phase: nominal mpg, the 95 % interval, and each input's share of the variance.
+
+    Parameters
+    ----------
+    nominal : DataFrame
+        ``reports/<v>/results.csv`` (``test_weight, cycle, phase, mpg``).
+    replicates : DataFrame
+        ``set, replicate, test_weight, cycle, phase, mpg``: the joint set and
+        one one-at-a-time set per input.
+    inputs : sequence of str
+        The inputs resampled (each must have its set).
+
+    Returns
+    -------
+    DataFrame
+        ``test_weight, cycle, phase, mpg, mpg_lo95, mpg_hi95, mpg_sd,
+        n_replicates, var_joint, var_sum_one_at_a_time, additivity``, and
+        ``share_<input>`` for each input (summing to 1 on every row).
+
+    Notes
+    -----
+    The interval is the 2.5 and 97.5 percentiles of the joint replicates
+    (the percentile interval, Efron & Tibshirani 1993, ch. 13). The first-order
+    share of input *i* is :math:`V_i / \\sum_j V_j`, with :math:`V_i` the
+    variance of mpg over the replicates where only input *i* is resampled.
+    With independent inputs whose effects add, :math:`\\sum_j V_j` equals the
+    joint variance; ``additivity`` = :math:`\\sum_j V_j / V_{joint}` shows how
+    far that holds (the shares sum to 1 by construction).
+    """
+    key = ["test_weight", "cycle", "phase"]
+    missing = sorted(set(inputs) - set(replicates["set"]))
+    if missing or JOINT not in set(replicates["set"]):
+        raise PipelineError("uncertainty replicates", f"a joint set and one set per input; missing "
+                                                      f"{[JOINT] if JOINT not in set(replicates['set']) else []}"
+                                                      f"{missing}")
+    joint = replicates.loc[replicates["set"] == JOINT]
+    g = joint.groupby(key)["mpg"]
+    out = pd.DataFrame({"mpg_lo95": g.quantile(0.025), "mpg_hi95": g.quantile(0.975), "mpg_sd": g.std(ddof=1),
+                        "n_replicates": g.count(), "var_joint": g.var(ddof=1)})
+    var = {}
+    for name in inputs:
+        var[name] = replicates.loc[replicates["set"] == name].groupby(key)["mpg"].var(ddof=1).reindex(out.index)
+    total = sum(var.values())
+    out["var_sum_one_at_a_time"] = total
+    out["additivity"] = total / out["var_joint"]
+    for name in inputs:
+        out[f"share_{name}"] = np.where(total > 0, var[name] / total.where(total > 0, 1.0), 0.0)
+    out = out.reset_index()
+    nom = nominal[key + ["mpg"]].copy()
+    res = nom.merge(out, on=key, how="left", validate="one_to_one")
+    return res
