@@ -536,6 +536,40 @@ def _road_load(kit, frame, parts, out_dir: Path, ctx) -> dict:
     return part
 
 
+def derive_nominal(kit, out_dir: str | Path, ctx: Mapping) -> Path:
+    """A whole nominal derived set of a kit in ``out_dir``, without Snakemake (for studies over generated kits).
+
+    The parts nothing here resamples (``rolling_radius``, ``shift_table``) and
+    ``simulation.json`` are made by their rules' calls first; then
+    :func:`derive_set` rederives every other piece from the kit's files as read.
+    """
+    from pipeline.shifts import shift_table
+    from pipeline.simulation_setup import simulation_setup
+    from pipeline.tire import rolling_radius_m
+
+    out_dir = Path(out_dir)
+    (out_dir / "parts").mkdir(parents=True, exist_ok=True)
+    tire = kit.config.tire
+    radius = rolling_radius_m(tire.size.value if tire.size is not None else None,
+                              given_m=tire.rolling_radius_m.value if tire.rolling_radius_m is not None else None,
+                              factor=ctx["rolling_radius_factor"])
+    write_json(out_dir / "parts" / "rolling_radius.json", {"rolling_radius_m": radius})
+    table, _ = shift_table(read(kit, "shift_points")[0], kit.config.transmission.n_gears)
+    write_json(out_dir / "parts" / "shift_table.json", {"shift_table": table})
+    write_json(out_dir / "simulation.json", simulation_setup(kit))
+    frames = {i.kind: read(kit, i.kind)[0] for i in INPUTS if kit.has(i.kind)}
+    parts_dir = out_dir / "parts"
+    for name in ctx["parts"]:  # placeholders, each replaced by its rederived piece
+        if not (parts_dir / f"{name}.json").is_file():
+            write_json(parts_dir / f"{name}.json", {})
+    staged = out_dir / "staged"
+    derive_set(kit, frames, out_dir, staged, ctx)
+    for f in staged.iterdir():
+        shutil.move(str(f), out_dir / f.name)
+    staged.rmdir()
+    return out_dir
+
+
 def derivation_context(workflow_config, kit, parts: Sequence[str] | None = None) -> dict:
     """The rules' parameters for :func:`derive_set` and the resamplers, from the validated workflow config."""
     eng, drv = workflow_config.engine, workflow_config.driveline
@@ -544,7 +578,7 @@ def derivation_context(workflow_config, kit, parts: Sequence[str] | None = None)
         "transmission": drv.transmission_params(), "converter": drv.converter_params(),
         "line_pressure_breakpoints": drv.line_pressure_breakpoints, "oil_temp_C": drv.oil_temp_C,
         "mass_factor": drv.coast_mass_factor, "coast_engine_torque_Nm": drv.coast_engine_torque_Nm,
-        "n_gears": kit.config.transmission.n_gears,
+        "n_gears": kit.config.transmission.n_gears, "rolling_radius_factor": drv.rolling_radius_factor,
         "parts": list(parts or workflow_config.vehicle_json_parts
                       or ["inertia", "fuel_meter", "rolling_radius", "line_pressure", "road_load", "shift_table",
                           "accessories"]),

@@ -104,6 +104,9 @@ def verdict_rows(table: pd.DataFrame, band_pct: float = F.BAND_PCT, ref: pd.Data
             "range": (f"{_fmt(r.get('mpg_min'))}–{_fmt(r.get('mpg_max'))}"
                       if has and r.get("mpg_max") != r.get("mpg_min") else ("one test" if has else "")),
             "model": _fmt(r["mpg"]), "error": _fmt(err) if has else "",
+            "interval": (f"{_fmt(r.get('mpg_lo95'))}–{_fmt(r.get('mpg_hi95'))}"
+                         if pd.notna(r.get("mpg_lo95", np.nan)) else ""),
+            "interval_note": str(r.get("interval_note", "") or ""),
             "status": ("" if not has else ("within" if abs(err) <= band_pct else "outside")),
             "refs": refs,
             "co2": _fmt(r.get("co2_g_per_mi"), 0), "off_trace": _fmt(r.get("pct_time_off_trace_2mph"), 2),
@@ -130,11 +133,31 @@ def error_chart_uri(table: pd.DataFrame, ref: pd.DataFrame | None = None, band_p
         "measured_hi_pct": (100 * (m["mpg_max"] / m["mpg_avg"] - 1)).to_numpy(float),
         "role": role.to_numpy(),
     })
+    if "mpg_lo95" in m:
+        rows["model_lo_pct"] = (100 * (m["mpg_lo95"] / m["mpg_avg"] - 1)).to_numpy(float)
+        rows["model_hi_pct"] = (100 * (m["mpg_hi95"] / m["mpg_avg"] - 1)).to_numpy(float)
     if ref is not None and len(ref):
         for model, g in ref.groupby("model", sort=False):
             look = {(r.test_weight, r.cycle, int(r.phase)): r.error_pct for r in g.itertuples()}
             rows[f"ref:{model}"] = [look.get((r.test_weight, r.cycle, int(r.phase)), np.nan) for r in m.itertuples()]
     return F.png_data_uri(F.error_chart(rows, band_pct))
+
+
+def uncertainty_section(unc: pd.DataFrame, weights_lb: Mapping[str, float]) -> dict:
+    """The report's uncertainty section: a row per phase (interval, dominant input) and the sensitivity chart."""
+    dom = V.dominant_inputs(unc)
+    share_cols = [c for c in unc.columns if str(c).startswith(V.SHARE_PREFIX)]
+    labels = [f"{_weight_name(r.test_weight, weights_lb)} {r.cycle} ph{r.phase}" for r in unc.itertuples()]
+    rows = []
+    for r, d in zip(unc.itertuples(), dom.itertuples()):
+        rows.append({"weight": _weight_name(r.test_weight, weights_lb), "cycle": r.cycle, "phase": r.phase,
+                     "mpg": _fmt(r.mpg), "lo": _fmt(r.mpg_lo95), "hi": _fmt(r.mpg_hi95),
+                     "half_pct": _fmt(50 * (r.mpg_hi95 - r.mpg_lo95) / r.mpg, 2),
+                     "dominant": d.dominant_input, "share": _fmt(100 * d.dominant_share, 0),
+                     "additivity": _fmt(r.additivity, 2), "n": int(r.n_replicates)})
+    shares = unc[share_cols].rename(columns=lambda c: c.removeprefix(V.SHARE_PREFIX))
+    return {"rows": rows, "chart": F.png_data_uri(F.sensitivity_chart(labels, shares)),
+            "inputs": list(shares.columns)}
 
 
 def audit_tables(audit: pd.DataFrame) -> tuple[list[str], list[dict], list[str]]:
@@ -241,6 +264,7 @@ def build_report(
     measured_csv: Path | None = None,
     reference_csv: Path | None = None,
     test_weight_lb: Mapping[str, float] | None = None,
+    uncertainty_csv: Path | None = None,
 ) -> str:
     """Render the report; returns the HTML text (see the module docstring).
 
@@ -248,7 +272,10 @@ def build_report(
     its role; ``None``: no calibration declared, every measured phase is
     validation), ``reference_csv`` is ``derived/<v>/reference_models.csv``
     (optional) and ``test_weight_lb`` the equivalent test weight of each test
-    weight [lb], shown beside its name.
+    weight [lb], shown beside its name. ``uncertainty_csv`` is
+    ``reports/<v>/uncertainty.csv`` (optional): the model's 95 % interval per
+    phase (error bars in the verdict chart, a sentence where a measurement
+    lies outside it) and each input's share of the variance.
     """
     import xarray as xr
 
@@ -259,7 +286,8 @@ def build_report(
     if measured_roles is not None and "fitted_parameters" in measured_roles:
         measured_roles["fitted_parameters"] = measured_roles["fitted_parameters"].fillna("").astype(str)
     reference = pd.read_csv(reference_csv) if reference_csv else None
-    table = V.verdict_table(results, measured_roles)
+    unc = pd.read_csv(uncertainty_csv) if uncertainty_csv else None
+    table = V.with_intervals(V.verdict_table(results, measured_roles), unc)
     ref = V.reference_errors(table, reference)
     models = list(pd.unique(ref["model"])) if len(ref) else []
     weights_lb = dict(test_weight_lb or {})
@@ -274,6 +302,8 @@ def build_report(
     label_rows = [{"weight": _weight_name(r.test_weight, weights_lb), "source": r.source, "basis": r.basis,
                    "city": _fmt(r.city_mpg), "highway": _fmt(r.highway_mpg), "combined": _fmt(r.combined_mpg)}
                   for r in labels.itertuples()]
+
+    uncertainty = uncertainty_section(unc, weights_lb) if unc is not None else None
 
     runs = []
     for key, path in traces.items():
@@ -326,5 +356,6 @@ def build_report(
         figures=figs, provenance=provenance_entries(provenance_records), kit_prov=kp, reconstructed=reconstructed,
         kit_files=kit_check.get("files", {}), sim_parameters=sim_parameters or {}, fmt=_fmt,
         plausibility_accepted=kit_check.get("plausibility_accepted", []),
+        uncertainty=uncertainty, interval_notes=[r for r in rows if r["interval_note"]],
     )
     return html

@@ -70,9 +70,19 @@ def error_chart(rows: pd.DataFrame, band_pct: float = BAND_PCT):
     for k, col in enumerate(c for c in rows.columns if str(c).startswith("ref:")):
         ax.scatter(rows[col].to_numpy(float), y, marker="x", color=("0.35", "tab:purple", "tab:brown")[k % 3],
                    zorder=4, label=f"{str(col).removeprefix('ref:')} (reference model)")
+    if "model_lo_pct" in rows and np.isfinite(rows["model_lo_pct"].to_numpy(float)).any():
+        lo, hi = rows["model_lo_pct"].to_numpy(float), rows["model_hi_pct"].to_numpy(float)
+        ok = np.isfinite(lo) & np.isfinite(hi)
+        ax.errorbar(err[ok], y[ok] - 0.18, xerr=np.vstack([err[ok] - lo[ok], hi[ok] - err[ok]]), fmt="none",
+                    ecolor="tab:orange", elinewidth=1.6, capsize=3, zorder=2,
+                    label="model 95 % interval (raw-data scatter)")
     ax.axvline(0, color="k", lw=0.8)
     ax.set_yticks(y, rows["label"])
-    lim = max(band_pct * 2, np.nanmax(np.abs(err)) * 1.15 if n else 1)
+    reach = np.abs(err)
+    if "model_lo_pct" in rows:
+        reach = np.fmax(reach, np.fmax(np.abs(rows["model_lo_pct"].to_numpy(float)),
+                                       np.abs(rows["model_hi_pct"].to_numpy(float))))
+    lim = max(band_pct * 2, np.nanmax(reach) * 1.15 if n else 1)
     ax.set_xlim(-lim, lim)
     ax.set_xlabel("error in mpg against the measured average [%]")
     ax.set_ylim(-0.7, n - 0.3)
@@ -81,6 +91,33 @@ def error_chart(rows: pd.DataFrame, band_pct: float = BAND_PCT):
 
 
 MPS_TO_MPH = 3600.0 / 1609.344
+
+
+def sensitivity_chart(labels, shares: pd.DataFrame):
+    """Each phase's mpg variance split by input: one stacked bar per phase (shares sum to 1).
+
+    Parameters
+    ----------
+    labels : sequence of str
+        One label per phase (bar).
+    shares : DataFrame
+        One column per input, one row per phase: its first-order share of the
+        variance [-] (``reports/<v>/uncertainty.csv``, ``share_*``).
+    """
+    n = len(labels)
+    fig, ax = plt.subplots(figsize=(8.5, 0.35 * n + 1.4))
+    y = np.arange(n)[::-1]
+    left = np.zeros(n)
+    cmap = plt.get_cmap("tab10")
+    for k, col in enumerate(shares.columns):
+        w = np.nan_to_num(shares[col].to_numpy(float))
+        ax.barh(y, 100 * w, left=100 * left, color=cmap(k % 10), label=str(col), height=0.7)
+        left += w
+    ax.set_yticks(y, labels)
+    ax.set_xlim(0, 100)
+    ax.set_xlabel("share of the variance of phase mpg [%] (one input resampled at a time)")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    return fig
 
 
 def _series(ds, name):

@@ -216,3 +216,52 @@ def label_values(table: pd.DataFrame, reference: pd.DataFrame | None = None) -> 
                 basis = "calibration" if (used["role"] == "calibration").any() else "validation"
             rows.append({"test_weight": tw, "source": name, **vals, "basis": basis})
     return pd.DataFrame(rows, columns=["test_weight", "source", "city_mpg", "highway_mpg", "combined_mpg", "basis"])
+
+
+#: columns of reports/<v>/uncertainty.csv the report reads (pipeline.uncertainty.summarise)
+SHARE_PREFIX = "share_"
+
+
+def with_intervals(table: pd.DataFrame, uncertainty: pd.DataFrame | None) -> pd.DataFrame:
+    """The verdict table with the model's 95 % interval per phase (``mpg_lo95``, ``mpg_hi95``; NaN without one).
+
+    A measured phase gets ``interval_note``: a sentence when its measured
+    average lies outside the model's interval, empty otherwise. Where the
+    average is inside but part of the measured min-max is not, the sentence
+    says that instead (it is weaker evidence).
+    """
+    t = table.copy()
+    if uncertainty is None or not len(uncertainty):
+        t["mpg_lo95"] = np.nan
+        t["mpg_hi95"] = np.nan
+        t["interval_note"] = ""
+        return t
+    u = uncertainty[[*KEYS, "mpg_lo95", "mpg_hi95"]]
+    t = t.merge(u, on=KEYS, how="left", validate="one_to_one")
+    notes = []
+    for r in t.itertuples():
+        avg = getattr(r, "mpg_avg", np.nan)
+        lo, hi = r.mpg_lo95, r.mpg_hi95
+        if not (pd.notna(avg) and pd.notna(lo)):
+            notes.append("")
+        elif avg < lo or avg > hi:
+            side = "below" if avg < lo else "above"
+            notes.append(f"The measured average {avg:.2f} mpg lies {side} the model's 95 % interval "
+                         f"[{lo:.2f}, {hi:.2f}]: the scatter of the raw data does not explain the difference.")
+        elif getattr(r, "mpg_min", avg) < lo or getattr(r, "mpg_max", avg) > hi:
+            notes.append(f"The measured average is inside the model's 95 % interval [{lo:.2f}, {hi:.2f}], but the "
+                         f"measured range {r.mpg_min:.2f}-{r.mpg_max:.2f} reaches beyond it.")
+        else:
+            notes.append("")
+    t["interval_note"] = notes
+    return t
+
+
+def dominant_inputs(uncertainty: pd.DataFrame) -> pd.DataFrame:
+    """Per phase: the input with the largest share of the mpg variance, and that share."""
+    cols = [c for c in uncertainty.columns if str(c).startswith(SHARE_PREFIX)]
+    shares = uncertainty[cols].to_numpy(float)
+    best = np.nanargmax(np.where(np.isfinite(shares), shares, -1.0), axis=1)
+    return pd.DataFrame({**{k: uncertainty[k].to_numpy() for k in KEYS},
+                         "dominant_input": [cols[i].removeprefix(SHARE_PREFIX) for i in best],
+                         "dominant_share": shares[np.arange(len(best)), best]})

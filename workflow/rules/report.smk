@@ -39,6 +39,9 @@ rule report:
         vehicle_yaml=kit_file("vehicle"),
         kit_provenance=kit_provenance_yaml,
         measured_traces=lambda w: [str(p) for p in load_kit(w.vehicle).trace_files().values()],
+        # the intervals only when declared (config uncertainty.in_report): they cost minutes, the report seconds
+        uncertainty=lambda w: ([f"reports/{w.vehicle}/uncertainty.csv"] if WORKFLOW_CONFIG.uncertainty.in_report
+                               else []),
         code=code("reporting/build.py", "reporting/figures.py", "reporting/verdict.py",
                   "reporting/templates/report.html.j2", "pipeline/calibration.py", "pipeline/targets.py",
                   "simulate/audit.py",

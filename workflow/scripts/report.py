@@ -53,6 +53,7 @@ def main(smk):
         sim_parameters=sim_params, band_pct=smk.params.band_pct,
         measured_csv=Path(smk.input.measured), reference_csv=Path(smk.input.reference_models),
         test_weight_lb={name: float(tw.etw_lb.value) for name, tw in kit.config.test_weights.items()},
+        uncertainty_csv=Path(smk.input.uncertainty[0]) if smk.input.uncertainty else None,
     )
     write_text(smk.output.html, html)
 
