@@ -9,7 +9,8 @@ VEHICLE ?= malibu
 CYCLES_MIRROR ?= $(if $(wildcard ../shared/data/cycles/udds.csv),../shared/data/cycles,)
 SNAKE_CONFIG := $(if $(CYCLES_MIRROR),--config cycles_mirror=$(CYCLES_MIRROR),)
 
-.PHONY: report test check bench bench-sweep bench-pipeline bench-vs-fastsim test-cluster clean
+.PHONY: report test check bench bench-sweep bench-pipeline bench-vs-fastsim test-cluster clean uncertainty \
+	report-uncertainty bench-uncertainty coverage
 
 SHELL := /bin/bash
 PIP_LOG := $(VENV)/pip-install.log
@@ -45,6 +46,23 @@ bench-sweep: $(BIN)/.installed
 
 bench-pipeline:
 	bash bench/pipeline.sh $(CYCLES_MIRROR)
+
+# Uncertainty (docs/uncertainty.md): the intervals and variance shares, and the report that shows them
+uncertainty: $(BIN)/.installed
+	$(BIN)/snakemake reports/$(VEHICLE)/uncertainty.csv $(SNAKE_CONFIG)
+
+report-uncertainty: $(BIN)/.installed
+	$(BIN)/snakemake reports/$(VEHICLE).html $(SNAKE_CONFIG) $(if $(CYCLES_MIRROR),,--config) "uncertainty={in_report: true}"
+
+bench-uncertainty: $(BIN)/.installed
+	bash bench/uncertainty.sh $(VEHICLE) 2 $(CYCLES_MIRROR)
+
+# Coverage of the 95 % intervals on the synthetic kit over generator noise seeds (a few minutes per seed)
+SEEDS ?= 1 2 3 4 5 6 7 8
+COVERAGE_REPLICATES ?= 100
+coverage: $(BIN)/.installed
+	$(BIN)/python bench/interval_coverage.py --seeds $(SEEDS) --replicates $(COVERAGE_REPLICATES) \
+	  $(if $(CYCLES_MIRROR),--cycles-mirror $(CYCLES_MIRROR),) --out reports/coverage/synth8.csv
 
 # FASTSim 3.1 beside our simulator, alternating the two (the optional `bench` extra, installed here)
 ROUNDS ?= 5

@@ -383,26 +383,27 @@ def _overall(p, gear):
 # file generators: each returns a DataFrame with the KIT.md columns
 
 
-def _rng(name: str) -> np.random.Generator:
-    # one independent stream per file, so a change to one file leaves the others' bytes alone
-    return np.random.default_rng([P["seed"], sum(ord(c) * 31**i for i, c in enumerate(name)) % (2**32)])
+def _rng(name: str, p=P) -> np.random.Generator:
+    # one independent stream per file, so a change to one file leaves the others' bytes alone; the table's
+    # seed (a copy of P with another seed gives the same kit with other noise: the coverage study)
+    return np.random.default_rng([p["seed"], sum(ord(c) * 31**i for i, c in enumerate(name)) % (2**32)])
 
 
 def gen_engine_map(p=P) -> pd.DataFrame:
     """Steady-state engine dyno points: the Malibu's engine-dyno procedure on this kit's engine."""
-    return engine_dyno.gen_engine_map(p, engine=engine_parameters(p), rng=_rng("engine_map"),
+    return engine_dyno.gen_engine_map(p, engine=engine_parameters(p), rng=_rng("engine_map", p),
                              dense_until_rpm=p["map_dense_until_rpm"], full_load_gap_Nm=p["map_full_load_gap_Nm"],
                              throttle_max_pct=97.0)
 
 
 def gen_engine_spindown(p=P) -> pd.DataFrame:
     """Ignition-off spin-down in park: the Malibu's procedure on this kit's engine and inertia."""
-    return engine_dyno.gen_engine_spindown(p, engine=engine_parameters(p), rng=_rng("engine_spindown"))
+    return engine_dyno.gen_engine_spindown(p, engine=engine_parameters(p), rng=_rng("engine_spindown", p))
 
 
 def gen_wot_dyno(p=P) -> pd.DataFrame:
     """Chassis-dyno full-pedal points, speed held, converter locked."""
-    rng = _rng("wot_dyno")
+    rng = _rng("wot_dyno", p)
     rows = []
     for gear_key, speeds in p["wot_points_mph"].items():
         gear = int(gear_key)
@@ -422,26 +423,26 @@ def gen_trans_efficiency(p=P) -> pd.DataFrame:
     return transmission_lab.gen_trans_efficiency(
         p, efficiency=lambda p, gear, temp: gear_efficiency_truth(gear, temp, p),
         spin=lambda p, gear, temp, press, n_in: spin_loss_truth_Nm(gear, temp, press, n_in, p),
-        rng=_rng("trans_efficiency"))
+        rng=_rng("trans_efficiency", p))
 
 
 def gen_trans_spin_loss(p=P) -> pd.DataFrame:
     """Spin losses, no output load, each gear to its top speed (the Malibu's stand procedure)."""
     return transmission_lab.gen_trans_spin_loss(
         p, spin=lambda p, gear, temp, press, n_in: spin_loss_truth_Nm(gear, temp, press, n_in, p),
-        rng=_rng("trans_spin_loss"))
+        rng=_rng("trans_spin_loss", p))
 
 
 def gen_torque_converter(p=P) -> pd.DataFrame:
     """Converter unlocked, input held, speed ratio swept (the Malibu's procedure, this kit's converter)."""
     return transmission_lab.gen_torque_converter(p, k_factor=lambda p, sr: k_factor_truth(sr, p),
-                                   torque_ratio=lambda p, sr: torque_ratio_truth(sr, p), rng=_rng("torque_converter"))
+                                   torque_ratio=lambda p, sr: torque_ratio_truth(sr, p), rng=_rng("torque_converter", p))
 
 
 def gen_shift_points(p=P) -> pd.DataFrame:
     """Upshift and downshift speeds at fixed pedal positions (the Malibu's procedure, this kit's shifting)."""
     return vehicle.gen_shift_points(p, shift_speed=lambda p, d, fg, ped: shift_speed_mph(d, fg, ped, p),
-                               rng=_rng("shift_points"))
+                               rng=_rng("shift_points", p))
 
 
 def gen_coastdown_drive(p=P) -> pd.DataFrame:
@@ -454,7 +455,7 @@ def gen_coastdown_drive(p=P) -> pd.DataFrame:
 
     with :func:`coast_spin_force_N` in the pedal-0 coast gear.
     """
-    rng = _rng("coastdown_drive")
+    rng = _rng("coastdown_drive", p)
     a, b, c, m = road_load_SI(p)
     a_d, b_d = a - p["road_load_offset_A_N"], b - p["road_load_offset_B_N_per_mps"]
 
@@ -504,7 +505,7 @@ def _drive_pattern(p):
 
 def gen_line_pressure(p=P) -> pd.DataFrame:
     """In-car line-pressure log over a synthetic drive: the law plus sensor noise."""
-    rng = _rng("line_pressure")
+    rng = _rng("line_pressure", p)
     e = engine_parameters(p)
     a, b, c, m = road_load_SI(p)
     a, b = a - p["road_load_offset_A_N"], b - p["road_load_offset_B_N_per_mps"]
@@ -560,7 +561,7 @@ def gen_accessory_load(p=P) -> pd.DataFrame:
     (trapezoidal) mean over all logs is exactly ``electrical_load_W`` before
     rounding: that mean is the truth.
     """
-    rng = _rng("accessory_load")
+    rng = _rng("accessory_load", p)
     logs = []
     for test_id, tw, cyc, dur in accessory_tests(p):
         t = np.arange(0.0, dur + 0.5, 1.0)
@@ -587,7 +588,7 @@ def gen_accessory_load(p=P) -> pd.DataFrame:
 
 def gen_fuel_meter(p=P) -> pd.DataFrame:
     """Bag and fuel-meter fuel per test; meter = ratio x bag through the origin exactly."""
-    rng = _rng("fuel_meter")
+    rng = _rng("fuel_meter", p)
     rows = []
     dens = p["vehicle_fuel"]["density_kg_per_L"]
     for cyc in p["cycles"]:

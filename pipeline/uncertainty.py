@@ -103,7 +103,7 @@ def polynomial_fit(columns: Sequence[np.ndarray], y: np.ndarray, degree: int) ->
 
 
 def residual_bootstrap(y, fitted, rng: np.random.Generator, *, n_params: int = 0, groups=None,
-                       relative: bool = False) -> np.ndarray:
+                       relative: bool = False, wild: bool = False) -> np.ndarray:
     """New values at the same points: the fit plus residuals drawn with replacement within each group.
 
     Parameters
@@ -120,6 +120,11 @@ def residual_bootstrap(y, fitted, rng: np.random.Generator, *, n_params: int = 0
     relative : bool, optional
         Residuals as fractions of the fit, :math:`y^* = f (1 + e^*)`, for
         scatter that grows with the value (fuel flow).
+    wild : bool, optional
+        Each point keeps its own residual with a random sign,
+        :math:`e^*_i = \pm e_i` (the wild bootstrap, Davison & Hinkley 1997,
+        sec. 6.2.4): for scatter whose size changes along the curve, where
+        exchanging residuals between points would misplace it.
 
     Returns
     -------
@@ -142,7 +147,7 @@ def residual_bootstrap(y, fitted, rng: np.random.Generator, *, n_params: int = 0
             continue  # too few points to tell scatter from the fit: kept as measured
         e = (y[idx] / f[idx] - 1.0) if relative else (y[idx] - f[idx])
         e = e * np.sqrt(n / (n - n_params))
-        draw = e[rng.integers(0, n, n)]
+        draw = e * rng.choice((-1.0, 1.0), n) if wild else e[rng.integers(0, n, n)]
         out[idx] = f[idx] * (1.0 + draw) if relative else f[idx] + draw
     return out
 
@@ -241,13 +246,19 @@ def resample_trans_spin(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
 
 
 def resample_converter(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
-    """Input and output torque about cubics in speed ratio (the input speed is held)."""
+    """Input and output torque about cubics in speed ratio (the input speed is held), wild bootstrap.
+
+    The scatter's size changes along the sweep (relative and absolute stand noise) while the absorbed
+    torque falls by an order of magnitude towards coupling: residuals exchanged between points would put a
+    high-torque point's scatter on a near-coupling point, where K goes as 1/sqrt(torque). So each point
+    keeps its own residual, with a random sign.
+    """
     out = df.copy()
     sr = df["speed_ratio"].to_numpy(float)
     for col in ("input_torque_Nm", "output_torque_Nm"):
         y = df[col].to_numpy(float)
         fit, p = polynomial_fit([sr], y, CONVERTER_DEGREE)
-        out[col] = residual_bootstrap(y, fit, rng, n_params=p)
+        out[col] = residual_bootstrap(y, fit, rng, n_params=p, wild=True)
     return out
 
 
@@ -293,10 +304,12 @@ def resample_fuel_meter(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
 
 
 def resample_accessories(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
-    """Whole tests drawn with replacement within each test weight; a test drawn twice gets a suffix."""
+    """Whole tests drawn with replacement among the repeats of one test weight and cycle (the cycle mix is
+    the method's, not a scatter); a test drawn twice gets a suffix."""
     ids = df["test_id"].astype(str).to_numpy()
+    strata = (df["test_weight"].astype(str) + "|" + df["cycle"].astype(str)).to_numpy()
     parts = []
-    for k, rows in enumerate(case_bootstrap(ids, rng, strata=df["test_weight"].astype(str).to_numpy())):
+    for k, rows in enumerate(case_bootstrap(ids, rng, strata=strata)):
         part = df.iloc[rows].copy()
         part["test_id"] = part["test_id"].astype(str) + f"#{k}"
         parts.append(part)
@@ -321,11 +334,12 @@ INPUTS = (
                    "residual bootstrap per gear, temperature, pressure"),
     ResampledInput("trans_spin_loss", "trans_spin_loss", resample_trans_spin,
                    "residual bootstrap per gear, temperature, pressure"),
-    ResampledInput("torque_converter", "torque_converter", resample_converter, "residual bootstrap (torques)"),
+    ResampledInput("torque_converter", "torque_converter", resample_converter, "wild bootstrap (torques)"),
     ResampledInput("line_pressure", "line_pressure", resample_line_pressure, "residual bootstrap per gear"),
     ResampledInput("coastdown_drive", "coastdown_drive", resample_coastdown, "residual bootstrap per run"),
     ResampledInput("fuel_meter", "fuel_meter", resample_fuel_meter, "case bootstrap of tests"),
-    ResampledInput("accessory_load", "accessory_load", resample_accessories, "case bootstrap of tests"),
+    ResampledInput("accessory_load", "accessory_load", resample_accessories,
+                   "case bootstrap of tests per test weight and cycle"),
 )
 INPUT_NAMES = tuple(i.name for i in INPUTS)
 JOINT = "joint"
@@ -403,8 +417,9 @@ def derive_set(kit, frames: Mapping[str, pd.DataFrame], nominal_dir: str | Path,
         ``derived/<vehicle>``: the nominal files and parts.
     out_dir : path
         Where ``engine.nc``, ``transmission.nc``, ``torque_converter.nc``,
-        ``vehicle.json`` and ``simulation.json`` go (no provenance: a
-        replicate is described by its seed, replicate number and set).
+        ``vehicle.json``, its ``parts/*.json`` and ``simulation.json`` go
+        (no provenance: a replicate is described by its seed, replicate number
+        and set).
     ctx : mapping
         The rules' parameters (:func:`derivation_context`).
 
@@ -475,8 +490,10 @@ def derive_set(kit, frames: Mapping[str, pd.DataFrame], nominal_dir: str | Path,
         parts["road_load"] = _road_load(kit, frame, parts, out_dir, ctx)
 
     merged = {}
+    (out_dir / "parts").mkdir(exist_ok=True)
     for name in ctx["parts"]:
         merged.update(parts[name])
+        write_json(out_dir / "parts" / f"{name}.json", parts[name])
     write_json(out_dir / "vehicle.json", merged)
     shutil.copyfile(nominal_dir / "simulation.json", out_dir / "simulation.json")
     return out_dir
@@ -564,9 +581,11 @@ def derive_nominal(kit, out_dir: str | Path, ctx: Mapping) -> Path:
             write_json(parts_dir / f"{name}.json", {})
     staged = out_dir / "staged"
     derive_set(kit, frames, out_dir, staged, ctx)
-    for f in staged.iterdir():
+    for f in staged.glob("*.*"):
         shutil.move(str(f), out_dir / f.name)
-    staged.rmdir()
+    for f in (staged / "parts").iterdir():
+        shutil.move(str(f), parts_dir / f.name)
+    shutil.rmtree(staged)
     return out_dir
 
 
@@ -604,14 +623,17 @@ def summarise(nominal: pd.DataFrame, replicates: pd.DataFrame, inputs: Sequence[
     Returns
     -------
     DataFrame
-        ``test_weight, cycle, phase, mpg, mpg_lo95, mpg_hi95, mpg_sd,
+        ``test_weight, cycle, phase, mpg, mpg_lo95, mpg_hi95`` (the basic
+        interval), ``mpg_pct_lo95, mpg_pct_hi95`` (the percentile interval),
+        ``bias_pct`` (replicate mean over nominal − 1), ``mpg_sd,
         n_replicates, var_joint, var_sum_one_at_a_time, additivity``, and
         ``share_<input>`` for each input (summing to 1 on every row).
 
     Notes
     -----
-    The interval is the 2.5 and 97.5 percentiles of the joint replicates
-    (the percentile interval, Efron & Tibshirani 1993, ch. 13). The first-order
+    From the 2.5 and 97.5 percentiles :math:`q` of the joint replicates: the
+    basic interval :func:`basic_interval` (``mpg_lo95``, ``mpg_hi95``) and the
+    percentile interval (Efron & Tibshirani 1993, ch. 13). The first-order
     share of input *i* is :math:`V_i / \\sum_j V_j`, with :math:`V_i` the
     variance of mpg over the replicates where only input *i* is resampled.
     With independent inputs whose effects add, :math:`\\sum_j V_j` equals the
@@ -626,8 +648,8 @@ def summarise(nominal: pd.DataFrame, replicates: pd.DataFrame, inputs: Sequence[
                                                       f"{missing}")
     joint = replicates.loc[replicates["set"] == JOINT]
     g = joint.groupby(key)["mpg"]
-    out = pd.DataFrame({"mpg_lo95": g.quantile(0.025), "mpg_hi95": g.quantile(0.975), "mpg_sd": g.std(ddof=1),
-                        "n_replicates": g.count(), "var_joint": g.var(ddof=1)})
+    out = pd.DataFrame({"q025": g.quantile(0.025), "q975": g.quantile(0.975), "mpg_replicate_mean": g.mean(),
+                        "mpg_sd": g.std(ddof=1), "n_replicates": g.count(), "var_joint": g.var(ddof=1)})
     var = {}
     for name in inputs:
         var[name] = replicates.loc[replicates["set"] == name].groupby(key)["mpg"].var(ddof=1).reindex(out.index)
@@ -639,4 +661,24 @@ def summarise(nominal: pd.DataFrame, replicates: pd.DataFrame, inputs: Sequence[
     out = out.reset_index()
     nom = nominal[key + ["mpg"]].copy()
     res = nom.merge(out, on=key, how="left", validate="one_to_one")
+    lo, hi = basic_interval(res["mpg"], res["q025"], res["q975"])
+    res.insert(4, "mpg_lo95", lo)
+    res.insert(5, "mpg_hi95", hi)
+    res.insert(6, "mpg_pct_lo95", res.pop("q025"))
+    res.insert(7, "mpg_pct_hi95", res.pop("q975"))
+    res.insert(8, "bias_pct", 100 * (res.pop("mpg_replicate_mean") / res["mpg"] - 1))
     return res
+
+
+def basic_interval(nominal, q_lo, q_hi):
+    """The basic bootstrap interval :math:`[2\hat\theta - q_{97.5}, 2\hat\theta - q_{2.5}]`.
+
+    Where a derivation reacts to scatter one-sidedly (an efficiency held at
+    or below 1, a minimum taken over noisy points), the replicates sit off the
+    nominal by about as much as the nominal sits off the truth; reflecting
+    the percentiles about the nominal puts the interval around the truth
+    (Davison & Hinkley 1997, eq. 5.6), where the percentile interval would
+    double the shift.
+    """
+    nominal = np.asarray(nominal, float)
+    return 2 * nominal - np.asarray(q_hi, float), 2 * nominal - np.asarray(q_lo, float)

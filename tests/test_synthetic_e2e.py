@@ -266,3 +266,43 @@ def test_mpg_with_derived_inputs_matches_truth(project):
     wf = res.groupby("cycle")[["distance_mi", "fuel_gal"]].sum().sort_index()
     assert (wf["distance_mi"] / wf["fuel_gal"]).to_numpy() == pytest.approx(derived.to_numpy(), rel=1e-9)
     assert np.abs(err).max() <= 0.5, f"mpg with derived inputs off the truth:\n{table}"
+
+
+def test_derive_nominal_equals_the_workflow(project, tmp_path):
+    """pipeline.uncertainty.derive_nominal (the rules' calls, no Snakemake) makes what the workflow made."""
+    sys.path.insert(0, str(project))
+    from pipeline import uncertainty as unc
+    from pipeline.kit import load_kit
+    from pipeline.workflow_config import DEFAULTS
+
+    kit = load_kit(VEHICLE, root=project)
+    out = unc.derive_nominal(kit, tmp_path / "nominal", unc.derivation_context(DEFAULTS, kit))
+    built = project / "derived" / VEHICLE
+    for name in ("engine.nc", "transmission.nc", "torque_converter.nc"):
+        with xr.open_dataset(out / name) as a, xr.open_dataset(built / name) as b:
+            for v in b.data_vars:
+                assert np.array_equal(a[v].values, b[v].values, equal_nan=True), (name, v)
+    assert _json(out / "vehicle.json") == _json(built / "vehicle.json")
+    assert _json(out / "simulation.json") == _json(built / "simulation.json")
+
+
+def test_uncertainty_rules_and_report(project, cycles_mirror):
+    """The uncertainty jobs of the real workflow (a few replicates), and the report that shows them."""
+    snakemake = Path(sys.executable).with_name("snakemake")
+    small = "uncertainty={replicates: 4, replicates_per_input: 2, batch_size: 2, in_report: true}"
+    proc = subprocess.run([str(snakemake), f"reports/{VEHICLE}.html", "--cores", "2", "--config",
+                           f"cycles_mirror={cycles_mirror}", small], cwd=project, capture_output=True, text=True,
+                          timeout=900)
+    if proc.returncode != 0:
+        pytest.fail(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-6000:]}")
+    u = pd.read_csv(project / "reports" / VEHICLE / "uncertainty.csv")
+    res = pd.read_csv(project / "reports" / VEHICLE / "results.csv")
+    assert len(u) == len(res)
+    assert (u["n_replicates"] == 4).all()
+    shares = u[[c for c in u.columns if c.startswith("share_")]].sum(axis=1)
+    assert np.allclose(shares, 1.0)
+    assert ((u["mpg_lo95"] <= u["mpg"]) & (u["mpg"] <= u["mpg_hi95"]) & (u["mpg_hi95"] > u["mpg_lo95"])).all()
+    html = (project / "reports" / f"{VEHICLE}.html").read_text(encoding="utf-8")
+    assert 'id="uncertainty"' in html and "uncertainty-row" in html
+    # the nominal results did not move: the uncertainty jobs write only their own files
+    assert (project / "derived" / VEHICLE / "uncertainty" / "joint" / "0001.csv").is_file()
