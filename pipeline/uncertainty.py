@@ -104,7 +104,7 @@ def polynomial_fit(columns: Sequence[np.ndarray], y: np.ndarray, degree: int) ->
 
 def residual_bootstrap(y, fitted, rng: np.random.Generator, *, n_params: int = 0, groups=None,
                        relative: bool = False, wild: bool = False) -> np.ndarray:
-    """New values at the same points: the fit plus residuals drawn with replacement within each group.
+    r"""New values at the same points: the fit plus residuals drawn with replacement within each group.
 
     Parameters
     ----------
@@ -114,7 +114,7 @@ def residual_bootstrap(y, fitted, rng: np.random.Generator, *, n_params: int = 0
         The draw.
     n_params : int, optional
         Coefficients the fit used in each group (the residuals are inflated by
-        :math:`\\sqrt{n/(n-p)}`, n points of the group).
+        :math:`\sqrt{n/(n-p)}`, n points of the group).
     groups : array_like, optional
         Residuals are exchanged only within a group (default: one group).
     relative : bool, optional
@@ -671,7 +671,7 @@ def summarise(nominal: pd.DataFrame, replicates: pd.DataFrame, inputs: Sequence[
 
 
 def basic_interval(nominal, q_lo, q_hi):
-    """The basic bootstrap interval :math:`[2\hat\theta - q_{97.5}, 2\hat\theta - q_{2.5}]`.
+    r"""The basic bootstrap interval :math:`[2\hat\theta - q_{97.5}, 2\hat\theta - q_{2.5}]`.
 
     Where a derivation reacts to scatter one-sidedly (an efficiency held at
     or below 1, a minimum taken over noisy points), the replicates sit off the
