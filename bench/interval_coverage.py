@@ -77,6 +77,7 @@ def one_seed(noise_seed: int, replicates: int, cycles_mirror: Path, work: Path, 
     g = rep.groupby(KEY)["mpg"]
     iv = pd.DataFrame({"mpg_pct_lo95": g.quantile(0.025), "mpg_pct_hi95": g.quantile(0.975),
                        "mpg_replicate_mean": g.mean()}).reset_index()
+    print(f"seed {noise_seed}: {replicates} replicates done", file=sys.stderr, flush=True)
     out = nominal.merge(true, on=KEY).merge(iv, on=KEY)
     out["mpg_lo95"], out["mpg_hi95"] = unc.basic_interval(out["mpg_nominal"], out["mpg_pct_lo95"],
                                                           out["mpg_pct_hi95"])
