@@ -105,9 +105,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="write the per-(seed, phase) table here (CSV)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
+    parts = []
     with tempfile.TemporaryDirectory(prefix="coverage-") as tmp:
-        table = coverage_table(pd.concat([one_seed(s, args.replicates, args.cycles_mirror, Path(tmp),
-                                                   args.resample_seed) for s in args.seeds], ignore_index=True))
+        for s in args.seeds:
+            parts.append(one_seed(s, args.replicates, args.cycles_mirror, Path(tmp), args.resample_seed))
+            if args.out is not None:  # each seed kept as it finishes: a long study can be read part-way
+                args.out.parent.mkdir(parents=True, exist_ok=True)
+                coverage_table(pd.concat(parts, ignore_index=True)).to_csv(args.out, index=False,
+                                                                           float_format="%.6g")
+    table = coverage_table(pd.concat(parts, ignore_index=True))
     n, k = len(table), int(table["covered"].sum())
     kp = int(table["covered_percentile"].sum())
     print(table.to_string(index=False, float_format=lambda x: f"{x:.3f}"))
@@ -122,9 +128,6 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                      shift_pct=("replicate_shift_pct", "mean"),
                                                      half_width_pct=("half_width_pct", "mean"))
     print(by_phase.to_string(float_format=lambda x: f"{x:.3f}"))
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        table.to_csv(args.out, index=False, float_format="%.6g")
     return 0
 
 

@@ -37,7 +37,7 @@ from pipeline.workflow_config import DEFAULTS  # noqa: E402
 
 def test_residual_bootstrap_slope_variance_is_s2_over_sxx():
     rng = np.random.default_rng(1)
-    n = 40
+    n = 8  # few points, so the inflation n / (n - 2) = 1.33 is far outside the Monte-Carlo error
     x = np.linspace(0.0, 10.0, n)
     y = 2.0 + 0.5 * x + rng.normal(0.0, 0.3, n)
     b, a = np.polyfit(x, y, 1)
