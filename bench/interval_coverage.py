@@ -75,12 +75,12 @@ def one_seed(noise_seed: int, replicates: int, cycles_mirror: Path, work: Path, 
         reps.append(simulate_set(d, cycle_paths).assign(replicate=r))
     rep = pd.concat(reps, ignore_index=True)
     g = rep.groupby(KEY)["mpg"]
-    iv = pd.DataFrame({"mpg_pct_lo95": g.quantile(0.025), "mpg_pct_hi95": g.quantile(0.975),
+    iv = pd.DataFrame({"mpg_lo95": g.quantile(0.025), "mpg_hi95": g.quantile(0.975),
                        "mpg_replicate_mean": g.mean()}).reset_index()
     print(f"seed {noise_seed}: {replicates} replicates done", file=sys.stderr, flush=True)
     out = nominal.merge(true, on=KEY).merge(iv, on=KEY)
-    out["mpg_lo95"], out["mpg_hi95"] = unc.basic_interval(out["mpg_nominal"], out["mpg_pct_lo95"],
-                                                          out["mpg_pct_hi95"])
+    out["mpg_basic_lo95"], out["mpg_basic_hi95"] = unc.basic_interval(out["mpg_nominal"], out["mpg_lo95"],
+                                                                      out["mpg_hi95"])
     out.insert(0, "noise_seed", int(noise_seed))
     return out
 
@@ -89,7 +89,7 @@ def coverage_table(rows: pd.DataFrame) -> pd.DataFrame:
     """Add ``covered`` (truth inside the interval), the nominal's error and the half width, both [%]."""
     out = rows.copy()
     out["covered"] = (out["mpg_truth"] >= out["mpg_lo95"]) & (out["mpg_truth"] <= out["mpg_hi95"])
-    out["covered_percentile"] = (out["mpg_truth"] >= out["mpg_pct_lo95"]) & (out["mpg_truth"] <= out["mpg_pct_hi95"])
+    out["covered_basic"] = (out["mpg_truth"] >= out["mpg_basic_lo95"]) & (out["mpg_truth"] <= out["mpg_basic_hi95"])
     out["nominal_error_pct"] = 100 * (out["mpg_nominal"] / out["mpg_truth"] - 1)
     out["replicate_shift_pct"] = 100 * (out["mpg_replicate_mean"] / out["mpg_nominal"] - 1)
     out["half_width_pct"] = 50 * (out["mpg_hi95"] - out["mpg_lo95"]) / out["mpg_nominal"]
@@ -115,15 +115,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                                            float_format="%.6g")
     table = coverage_table(pd.concat(parts, ignore_index=True))
     n, k = len(table), int(table["covered"].sum())
-    kp = int(table["covered_percentile"].sum())
+    kb = int(table["covered_basic"].sum())
     print(table.to_string(index=False, float_format=lambda x: f"{x:.3f}"))
     print(f"\nseeds {args.seeds}, {args.replicates} replicates each, {n} (seed, phase) pairs: "
-          f"the 95 % basic interval covers the truth's mpg in {k} ({100 * k / n:.1f} %), "
-          f"the percentile interval in {kp} ({100 * kp / n:.1f} %); "
+          f"the 95 % percentile interval covers the truth's mpg in {k} ({100 * k / n:.1f} %), "
+          f"the basic interval in {kb} ({100 * kb / n:.1f} %); "
           f"median |nominal error| {table['nominal_error_pct'].abs().median():.3f} %, "
           f"median half width {table['half_width_pct'].median():.3f} % ({time.perf_counter() - t0:.0f} s)")
     by_phase = table.groupby(["cycle", "phase"]).agg(covered=("covered", "mean"),
-                                                     covered_percentile=("covered_percentile", "mean"),
+                                                     covered_basic=("covered_basic", "mean"),
                                                      error_pct=("nominal_error_pct", "mean"),
                                                      shift_pct=("replicate_shift_pct", "mean"),
                                                      half_width_pct=("half_width_pct", "mean"))

@@ -623,8 +623,9 @@ def summarise(nominal: pd.DataFrame, replicates: pd.DataFrame, inputs: Sequence[
     Returns
     -------
     DataFrame
-        ``test_weight, cycle, phase, mpg, mpg_lo95, mpg_hi95`` (the basic
-        interval), ``mpg_pct_lo95, mpg_pct_hi95`` (the percentile interval),
+        ``test_weight, cycle, phase, mpg, mpg_lo95, mpg_hi95`` (the
+        percentile interval), ``mpg_basic_lo95, mpg_basic_hi95`` (the basic
+        interval),
         ``bias_pct`` (replicate mean over nominal − 1), ``mpg_sd,
         n_replicates, var_joint, var_sum_one_at_a_time, additivity``, and
         ``share_<input>`` for each input (summing to 1 on every row).
@@ -632,8 +633,8 @@ def summarise(nominal: pd.DataFrame, replicates: pd.DataFrame, inputs: Sequence[
     Notes
     -----
     From the 2.5 and 97.5 percentiles :math:`q` of the joint replicates: the
-    basic interval :func:`basic_interval` (``mpg_lo95``, ``mpg_hi95``) and the
-    percentile interval (Efron & Tibshirani 1993, ch. 13). The first-order
+    percentile interval (``mpg_lo95``, ``mpg_hi95``; Efron & Tibshirani 1993,
+    ch. 13) and the basic interval :func:`basic_interval`. The first-order
     share of input *i* is :math:`V_i / \\sum_j V_j`, with :math:`V_i` the
     variance of mpg over the replicates where only input *i* is resampled.
     With independent inputs whose effects add, :math:`\\sum_j V_j` equals the
@@ -662,10 +663,10 @@ def summarise(nominal: pd.DataFrame, replicates: pd.DataFrame, inputs: Sequence[
     nom = nominal[key + ["mpg"]].copy()
     res = nom.merge(out, on=key, how="left", validate="one_to_one")
     lo, hi = basic_interval(res["mpg"], res["q025"], res["q975"])
-    res.insert(4, "mpg_lo95", lo)
-    res.insert(5, "mpg_hi95", hi)
-    res.insert(6, "mpg_pct_lo95", res.pop("q025"))
-    res.insert(7, "mpg_pct_hi95", res.pop("q975"))
+    res.insert(4, "mpg_lo95", res.pop("q025"))
+    res.insert(5, "mpg_hi95", res.pop("q975"))
+    res.insert(6, "mpg_basic_lo95", lo)
+    res.insert(7, "mpg_basic_hi95", hi)
     res.insert(8, "bias_pct", 100 * (res.pop("mpg_replicate_mean") / res["mpg"] - 1))
     return res
 
@@ -673,12 +674,12 @@ def summarise(nominal: pd.DataFrame, replicates: pd.DataFrame, inputs: Sequence[
 def basic_interval(nominal, q_lo, q_hi):
     r"""The basic bootstrap interval :math:`[2\hat\theta - q_{97.5}, 2\hat\theta - q_{2.5}]`.
 
-    Where a derivation reacts to scatter one-sidedly (an efficiency held at
-    or below 1, a minimum taken over noisy points), the replicates sit off the
-    nominal by about as much as the nominal sits off the truth; reflecting
-    the percentiles about the nominal puts the interval around the truth
-    (Davison & Hinkley 1997, eq. 5.6), where the percentile interval would
-    double the shift.
+    It corrects a shift of the replicates from the nominal when the nominal
+    is shifted as much from the truth (Davison & Hinkley 1997, eq. 5.6). On
+    the synthetic kit the replicates shift but the nominal does not (the shift
+    comes from the resampling, not the derivation: ``docs/uncertainty.md``),
+    so :func:`summarise` reports the percentile interval and keeps this one
+    beside it.
     """
     nominal = np.asarray(nominal, float)
     return 2 * nominal - np.asarray(q_hi, float), 2 * nominal - np.asarray(q_lo, float)

@@ -168,17 +168,16 @@ def test_basic_interval_reflects_the_percentiles_about_the_nominal():
 
 
 def test_summary_reports_the_replicates_shift():
-    """Replicates 1 % below the nominal on average: bias_pct -1, and the basic interval lies above the
-    percentile interval by twice that shift."""
+    """Replicates 1 % below the nominal on average: bias_pct -1; the percentile interval is centred on the
+    replicates (29.7), the basic one reflected about the nominal (30.3)."""
     rng = np.random.default_rng(4)
     a = rng.normal(-0.3, 0.1, 4000)
     reps = _replicates({"joint": 30 + a, "engine_map": 30 + a})
     nominal = pd.DataFrame({"test_weight": ["w"], "cycle": ["c"], "phase": [1], "mpg": [30.0]})
     row = unc.summarise(nominal, reps, ["engine_map"]).iloc[0]
     assert row["bias_pct"] == pytest.approx(-1.0, abs=0.02)
-    centre = (row["mpg_lo95"] + row["mpg_hi95"]) / 2
-    assert centre == pytest.approx(30.3, abs=0.01)
-    assert (row["mpg_pct_lo95"] + row["mpg_pct_hi95"]) / 2 == pytest.approx(29.7, abs=0.01)
+    assert (row["mpg_lo95"] + row["mpg_hi95"]) / 2 == pytest.approx(29.7, abs=0.01)
+    assert (row["mpg_basic_lo95"] + row["mpg_basic_hi95"]) / 2 == pytest.approx(30.3, abs=0.01)
 
 
 def test_summary_refuses_a_missing_set():
