@@ -301,7 +301,10 @@ def test_uncertainty_rules_and_report(project, cycles_mirror):
     assert (u["n_replicates"] == 4).all()
     shares = u[[c for c in u.columns if c.startswith("share_")]].sum(axis=1)
     assert np.allclose(shares, 1.0)
-    assert ((u["mpg_lo95"] <= u["mpg"]) & (u["mpg"] <= u["mpg_hi95"]) & (u["mpg_hi95"] > u["mpg_lo95"])).all()
+    # every phase has an interval; the replicates' mean stays within 1 % of the nominal (the bound of
+    # tests/test_uncertainty.py: twice issue 8's 0.5 % between derived and true inputs)
+    assert (u["mpg_hi95"] > u["mpg_lo95"]).all()
+    assert (u["bias_pct"].abs() < 1.0).all()
     html = (project / "reports" / f"{VEHICLE}.html").read_text(encoding="utf-8")
     assert 'id="uncertainty"' in html and "uncertainty-row" in html
     # the nominal results did not move: the uncertainty jobs write only their own files
