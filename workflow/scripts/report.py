@@ -54,6 +54,7 @@ def main(smk):
         measured_csv=Path(smk.input.measured), reference_csv=Path(smk.input.reference_models),
         test_weight_lb={name: float(tw.etw_lb.value) for name, tw in kit.config.test_weights.items()},
         workers=smk.threads,
+        uncertainty_csv=Path(smk.input.uncertainty[0]) if smk.input.uncertainty else None,
     )
     write_text(smk.output.html, html)
 
