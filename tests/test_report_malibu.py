@@ -88,16 +88,16 @@ def test_malibu_report_renders_in_chromium(malibu_report):
 
 
 #: the 4,000 lb band per phase [%]: ±3 % (issue acceptance; the study's own model matched within ±3 %),
-#: except US06 phase 1, moved from −2.82 % to −3.43 % by the physics fixes of issue 13 (manifold-filling
-#: torque lag, the speed limit on the engine itself, the loaded-upshift torque reduction; the calibration,
-#: efficiency_scale, is not refitted: see the branch report). A named, reported exception, not a silent widening.
-BAND_4000_LB_PCT = {("us06", 1): 3.5}
+#: with no exception: US06 phase 1, which the physics fixes of issue 13 had moved to −3.43 % and was
+#: held to ±3.5 % for it, is back inside (−1.79 %) since the shift controller follows the kit's lines
+#: (efficiency_scale not refitted). Add an entry only with its reason, never silently.
+BAND_4000_LB_PCT: dict[tuple[str, int], float] = {}
 
 
 def test_malibu_4000_lb_phases_within_3_pct_and_audit_closes(malibu_report):
     """Issue acceptance: every 4,000 lb phase within ±3 % of the BRIEF's average (after the one
-    documented global calibration, kitgen/malibu.py CALIBRATION; US06 phase 1 within the reported
-    exception of ``BAND_4000_LB_PCT``); every run closes to 0.01 %."""
+    documented global calibration, kitgen/malibu.py CALIBRATION; a phase held to another band only
+    by a named entry of ``BAND_4000_LB_PCT``, none today); every run closes to 0.01 %."""
     import pandas as pd
 
     folder = malibu_report.parent / "malibu"
@@ -128,3 +128,11 @@ def test_malibu_0_60_mph_brackets_the_published_road_tests(malibu_report):
     perf = pd.read_csv(malibu_report.parent / "malibu" / "performance.csv").set_index("test_weight")
     assert perf.loc["emissions", "t_0_60_mph_s"] >= 7.8
     assert perf.loc["fuel_economy", "t_0_60_mph_s"] <= 8.0
+
+
+def test_a_report_without_intervals_says_so(malibu_report):
+    """With ``uncertainty.in_report`` off (the default, workflow_config), the verdict shows no
+    interval column and says how to get the intervals (docs/uncertainty.md)."""
+    html = malibu_report.read_text(encoding="utf-8")
+    assert 'id="uncertainty-absent"' in html and "make report-uncertainty" in html
+    assert "model 95 % interval" not in html
