@@ -239,7 +239,7 @@ def invariants(chk, ph, p, ref_n, i_n, ref_tmax, ref_tmot, in_gear, shifting, v,
     _count(chk, ph, 11, p_t - p_i > tol * (abs(p_i) + abs(p_t)) + 1e-9, p_t - p_i, 4)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")  # a call, not inlined: a third off the compile, no measurable cost a step
 def check_step(chk, prev, ph, p, ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot, in_gear, shifting, v, v1, w_e, w_e1,
                w_t, w_t1, ratio, torques_Nm,
                road_A_N, brake_N, efficiency, stiffness_Nm_s, fuel_torque_Nm, fuel_map_g_per_s, cut, dt):
