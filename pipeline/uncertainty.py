@@ -64,7 +64,8 @@ ENGINE_FUEL_DEGREE = 4
 MOTORING_DEGREE = 2
 TRANS_EFF_DEGREE = 2
 SPIN_DEGREE = 2
-CONVERTER_DEGREE = 3
+#: highest polynomial degree tried for the converter sweep's torques; the degree used is the one of least GCV
+CONVERTER_MAX_DEGREE = 8
 COAST_DEGREE = 5
 
 
@@ -100,6 +101,41 @@ def polynomial_fit(columns: Sequence[np.ndarray], y: np.ndarray, degree: int) ->
             coef, *_ = np.linalg.lstsq(a, y, rcond=None)
             return a @ coef, a.shape[1]
     return np.full_like(y, y.mean()), 1
+
+
+def gcv_polynomial_fit(x: np.ndarray, y: np.ndarray, max_degree: int) -> tuple[np.ndarray, int]:
+    """Polynomial in one column whose degree (up to ``max_degree``) has the least generalised cross-validation.
+
+    Returns
+    -------
+    fitted : ndarray
+        The fit at the data [same unit as ``y``].
+    n_terms : int
+        Coefficients of the degree chosen.
+
+    Notes
+    -----
+    :math:`GCV(p) = n\\,RSS_p / (n - p)^2` (Craven & Wahba 1979), over the
+    degrees whose p coefficients the points determine with two to spare. A
+    fixed low degree leaves the curve's misfit in the residuals; a residual
+    bootstrap would redraw that misfit as if it were scatter (Davison &
+    Hinkley 1997, sec. 7.6: residuals from a fit that follows the curve).
+    """
+    y = np.asarray(y, float)
+    best = None
+    for d in range(1, int(max_degree) + 1):
+        if d + 3 > y.size:
+            break
+        fitted, p = polynomial_fit([x], y, d)
+        if p != d + 1:
+            break
+        rss = float(np.sum((y - fitted) ** 2))
+        gcv = y.size * rss / (y.size - p) ** 2
+        if best is None or gcv < best[0]:
+            best = (gcv, fitted, p)
+    if best is None:
+        return polynomial_fit([x], y, max_degree)
+    return best[1], best[2]
 
 
 def residual_bootstrap(y, fitted, rng: np.random.Generator, *, n_params: int = 0, groups=None,
@@ -246,7 +282,12 @@ def resample_trans_spin(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
 
 
 def resample_converter(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
-    """Input and output torque about cubics in speed ratio (the input speed is held), wild bootstrap.
+    """Input and output torque about polynomials in speed ratio (the input speed is held), wild bootstrap.
+
+    The degree of each is chosen by GCV (:func:`gcv_polynomial_fit`): the torque ratio bends sharply where
+    it reaches 1 (the coupling point), which a cubic misses by several times the stand's scatter; that
+    misfit, sign-flipped by the wild bootstrap, made every replicate a systematically different (lower
+    torque ratio near coupling) converter.
 
     The scatter's size changes along the sweep (relative and absolute stand noise) while the absorbed
     torque falls by an order of magnitude towards coupling: residuals exchanged between points would put a
@@ -257,7 +298,7 @@ def resample_converter(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
     sr = df["speed_ratio"].to_numpy(float)
     for col in ("input_torque_Nm", "output_torque_Nm"):
         y = df[col].to_numpy(float)
-        fit, p = polynomial_fit([sr], y, CONVERTER_DEGREE)
+        fit, p = gcv_polynomial_fit(sr, y, CONVERTER_MAX_DEGREE)
         out[col] = residual_bootstrap(y, fit, rng, n_params=p, wild=True)
     return out
 
