@@ -60,7 +60,8 @@ from pipeline.transmission import SETPOINT_TOL, setpoints, transmission_tables
 #: derived files of one set, as the simulator reads them (simulate.inputs.load_derived)
 DERIVED_FILES = ("engine.nc", "transmission.nc", "torque_converter.nc", "vehicle.json", "simulation.json")
 #: polynomial degrees of the smooth fits that split measured values into fit + residual
-ENGINE_FUEL_DEGREE = 4
+#: highest total degree tried for the fuel-per-revolution surface; the degree used is the one of least GCV
+ENGINE_FUEL_MAX_DEGREE = 8
 MOTORING_DEGREE = 2
 TRANS_EFF_DEGREE = 2
 SPIN_DEGREE = 2
@@ -221,16 +222,35 @@ def _setpoint_groups(df: pd.DataFrame, cols: Sequence[str]) -> np.ndarray:
     return np.array(["|".join(t) for t in zip(*keys)])
 
 
+def _gcv_fuel_surface(s, t, q, max_degree: int) -> tuple[np.ndarray, int]:
+    """The fuel surface (``engine_map.fit_fuel_surface``) of the degree, up to ``max_degree``, of least GCV of
+    its relative residuals (:func:`gcv_polynomial_fit`): ``(fit at the points [g/s], coefficients)``."""
+    best = None
+    for d in range(1, int(max_degree) + 1):
+        surface, used = em.fit_fuel_surface(s, t, q, d)
+        p = (used + 1) * (used + 2) // 2
+        if used != d or p + 2 > q.size:
+            break
+        fitted = surface(s, t)
+        rss = float(np.sum((q / fitted - 1.0) ** 2))
+        gcv = q.size * rss / (q.size - p) ** 2
+        if best is None or gcv < best[0]:
+            best = (gcv, fitted, p)
+    if best is None:
+        surface, used = em.fit_fuel_surface(s, t, q, 1)
+        return surface(s, t), (used + 1) * (used + 2) // 2
+    return best[1], best[2]
+
+
 def resample_engine_map(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
-    """Fuel of the firing points about a smooth fuel-per-revolution surface (relative residuals, all points
-    exchangeable); motoring torque about a quadratic in speed."""
+    """Fuel of the firing points about a smooth fuel-per-revolution surface of the degree of least GCV
+    (relative residuals, all points exchangeable); motoring torque about a quadratic in speed."""
     out = df.copy()
     kind = df["kind"].astype(str).to_numpy()
     firing = kind != "motoring"
     s, t, q = (df.loc[firing, c].to_numpy(float) for c in ("speed_rpm", "torque_Nm", "fuel_g_per_s"))
-    surface, d = em.fit_fuel_surface(s, t, q, ENGINE_FUEL_DEGREE)
-    out.loc[firing, "fuel_g_per_s"] = residual_bootstrap(q, surface(s, t), rng, n_params=(d + 1) * (d + 2) // 2,
-                                                         relative=True)
+    fitted, p = _gcv_fuel_surface(s, t, q, ENGINE_FUEL_MAX_DEGREE)
+    out.loc[firing, "fuel_g_per_s"] = residual_bootstrap(q, fitted, rng, n_params=p, relative=True)
     mot = ~firing
     if mot.sum() > MOTORING_DEGREE + 2:
         ms, mt = df.loc[mot, "speed_rpm"].to_numpy(float), df.loc[mot, "torque_Nm"].to_numpy(float)
