@@ -10,7 +10,12 @@ Expected values and their sources:
   (the plug-in variance of the mean, Efron & Tibshirani 1993, sec. 5.2);
 * an unchanged replicate (nothing resampled) rederives the nominal files' values
   exactly: the rule scripts' calls, with the rules' arguments;
-* shares sum to 1 on every row by construction (summarise's Notes).
+* shares sum to 1 on every row by construction (summarise's Notes);
+* the scatter a resampler redraws is the test cell's: on synth8 the stand and
+  meter noise are the generator's own (kitgen/synthetic.py ``noise_tc_torque_Nm``,
+  ``noise_tc_torque_rel``, ``noise_fuel_g_per_s``, ``noise_fuel_rel``), so a
+  residual about a fit that follows the curve is that noise (times the inflation
+  sqrt(n/(n-p)) <= 1.3 here), while a fit that misses the curve adds its misfit.
 
 The synthetic kit synth8 (raw/*/synth8, kitgen/synthetic.py) is the kit under test;
 its nominal derived set is made in the test by ``derive_nominal`` (no Snakemake).
@@ -93,6 +98,64 @@ def synth(tmp_path_factory):
     ctx = unc.derivation_context(DEFAULTS, kit)
     nominal = unc.derive_nominal(kit, tmp_path_factory.mktemp("nominal"), ctx)
     return kit, ctx, nominal
+
+
+def test_gcv_fit_follows_a_bent_curve_so_its_residuals_are_the_noise():
+    """The converter's output torque (the generator's true K and torque ratio, bent at coupling) plus noise of
+    known size: the GCV-chosen polynomial's residual scale is that noise; a cubic's is twice it (misfit)."""
+    from kitgen import synthetic as syn
+
+    sr = np.linspace(0.3, 0.99, 60)
+    t_in = (1800.0 / syn.k_factor_truth(sr)) ** 2
+    y0 = syn.torque_ratio_truth(sr) * t_in
+    sigma = 0.3  # [Nm]
+    y = y0 + np.random.default_rng(3).normal(0.0, sigma, sr.size)
+    fit, p = unc.gcv_polynomial_fit(sr, y, unc.CONVERTER_MAX_DEGREE)
+    s = np.sqrt(np.sum((y - fit) ** 2) / (y.size - p))
+    # a noise scale from ~55 degrees of freedom has a relative standard error of 1/sqrt(2*55) = 10 %
+    assert s == pytest.approx(sigma, rel=0.3)
+    cubic, p3 = unc.polynomial_fit([sr], y, 3)
+    assert np.sqrt(np.sum((y - cubic) ** 2) / (y.size - p3)) > 1.8 * sigma
+
+
+def _noise_ratio(reps: np.ndarray, measured: np.ndarray, sd: np.ndarray) -> float:
+    """RMS over points of the replicates' spread about the measured values over the generator's noise."""
+    return float(np.sqrt(np.mean(np.mean((reps - measured) ** 2, axis=0) / sd**2)))
+
+
+def test_converter_resampling_redraws_the_stands_noise_not_the_fits_misfit(synth):
+    """synth8's converter sweep: the wild bootstrap moves a point by 0 or 2|e| (half the draws each), so the
+    mean square departure is 2 e^2; its RMS over the generator's flange noise is sqrt(2) x (about 1 x the
+    inflation sqrt(17/10) = 1.3 at most). Found: 0.97 (input), 1.58 (output torque: the fit still misses the
+    bend a little); with the cubic it replaced, 5.5 (output), the misfit near coupling."""
+    from kitgen import synthetic as syn
+
+    kit, ctx, _ = synth
+    df = read(kit, "torque_converter")[0]
+    ratios = []
+    for col in ("input_torque_Nm", "output_torque_Nm"):
+        y = df[col].to_numpy(float)
+        reps = np.array([unc.resample_converter(df, np.random.default_rng(k), ctx)[col].to_numpy(float)
+                         for k in range(200)])
+        sd = np.hypot(syn.P["noise_tc_torque_Nm"], syn.P["noise_tc_torque_rel"] * y)
+        ratios.append(_noise_ratio(reps, y, sd) / np.sqrt(2.0))
+    assert max(ratios) < 1.8, ratios
+
+
+def test_engine_map_resampling_redraws_the_meters_noise_not_the_fits_misfit(synth):
+    """synth8's engine map: the replicates' fuel spread about the measured points over the generator's meter
+    noise is sqrt(2) x (about 1 x the inflation, 1.2 here; more where speed and torque noise enter the fuel).
+    Found: 1.42; with the degree-4 surface it replaced, 3.6 (its misfit)."""
+    from kitgen import synthetic as syn
+
+    kit, ctx, _ = synth
+    df = read(kit, "engine_map")[0]
+    firing = (df["kind"].astype(str) != "motoring").to_numpy()
+    q = df.loc[firing, "fuel_g_per_s"].to_numpy(float)
+    reps = np.array([unc.resample_engine_map(df, np.random.default_rng(k), ctx)["fuel_g_per_s"].to_numpy(float)
+                     [firing] for k in range(60)])
+    sd = np.hypot(syn.P["noise_fuel_g_per_s"], syn.P["noise_fuel_rel"] * q)
+    assert _noise_ratio(reps, q, sd) / np.sqrt(2.0) < 1.8
 
 
 def test_every_input_is_resampled_and_keeps_the_file_layout(synth):
