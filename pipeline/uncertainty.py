@@ -9,6 +9,8 @@ lines and redraws the measured values the scatter allows:
   has one) plus a residual; a replicate is the fit plus residuals drawn with
   replacement from the same group (gear, oil temperature, line pressure, run),
   inflated by :math:`\\sqrt{n/(n-p)}` for the degrees of freedom the fit used;
+  where a fixed low degree would miss the curve (engine map, converter), the
+  degree is chosen by GCV, so that the residuals are scatter, not misfit;
 * **case bootstrap** (files of whole repeated tests: ``fuel_meter``,
   ``accessory_load``): whole tests drawn with replacement.
 
@@ -30,7 +32,9 @@ Efron, B. and Tibshirani, R. J. (1993), *An Introduction to the Bootstrap*,
 Chapman & Hall, ch. 9 (bootstrapping regression: cases and residuals) and
 ch. 13 (percentile intervals). Davison, A. C. and Hinkley, D. V. (1997),
 *Bootstrap Methods and their Application*, Cambridge, sec. 6.2.3 (residuals
-inflated for leverage).
+inflated for leverage), sec. 7.6 (residuals of a curve fit). Craven, P. and
+Wahba, G. (1979), Smoothing noisy data with spline functions, *Numerische
+Mathematik* 31, 377-403 (generalised cross-validation).
 """
 
 from __future__ import annotations
@@ -737,10 +741,9 @@ def basic_interval(nominal, q_lo, q_hi):
 
     It corrects a shift of the replicates from the nominal when the nominal
     is shifted as much from the truth (Davison & Hinkley 1997, eq. 5.6). On
-    the synthetic kit the replicates shift but the nominal does not (the shift
-    comes from the resampling, not the derivation: ``docs/uncertainty.md``),
-    so :func:`summarise` reports the percentile interval and keeps this one
-    beside it.
+    the synthetic kit the nominal's error against the truth is centred on
+    zero (``docs/uncertainty.md``), so :func:`summarise` reports the
+    percentile interval and keeps this one beside it.
     """
     nominal = np.asarray(nominal, float)
     return 2 * nominal - np.asarray(q_hi, float), 2 * nominal - np.asarray(q_lo, float)
