@@ -9,6 +9,8 @@ lines and redraws the measured values the scatter allows:
   has one) plus a residual; a replicate is the fit plus residuals drawn with
   replacement from the same group (gear, oil temperature, line pressure, run),
   inflated by :math:`\\sqrt{n/(n-p)}` for the degrees of freedom the fit used;
+  where a fixed low degree would miss the curve (engine map, converter), the
+  degree is chosen by GCV, so that the residuals are scatter, not misfit;
 * **case bootstrap** (files of whole repeated tests: ``fuel_meter``,
   ``accessory_load``): whole tests drawn with replacement.
 
@@ -30,7 +32,9 @@ Efron, B. and Tibshirani, R. J. (1993), *An Introduction to the Bootstrap*,
 Chapman & Hall, ch. 9 (bootstrapping regression: cases and residuals) and
 ch. 13 (percentile intervals). Davison, A. C. and Hinkley, D. V. (1997),
 *Bootstrap Methods and their Application*, Cambridge, sec. 6.2.3 (residuals
-inflated for leverage).
+inflated for leverage), sec. 7.6 (residuals of a curve fit). Craven, P. and
+Wahba, G. (1979), Smoothing noisy data with spline functions, *Numerische
+Mathematik* 31, 377-403 (generalised cross-validation).
 """
 
 from __future__ import annotations
@@ -60,11 +64,13 @@ from pipeline.transmission import SETPOINT_TOL, setpoints, transmission_tables
 #: derived files of one set, as the simulator reads them (simulate.inputs.load_derived)
 DERIVED_FILES = ("engine.nc", "transmission.nc", "torque_converter.nc", "vehicle.json", "simulation.json")
 #: polynomial degrees of the smooth fits that split measured values into fit + residual
-ENGINE_FUEL_DEGREE = 4
+#: highest total degree tried for the fuel-per-revolution surface; the degree used is the one of least GCV
+ENGINE_FUEL_MAX_DEGREE = 8
 MOTORING_DEGREE = 2
 TRANS_EFF_DEGREE = 2
 SPIN_DEGREE = 2
-CONVERTER_DEGREE = 3
+#: highest polynomial degree tried for the converter sweep's torques; the degree used is the one of least GCV
+CONVERTER_MAX_DEGREE = 8
 COAST_DEGREE = 5
 
 
@@ -100,6 +106,41 @@ def polynomial_fit(columns: Sequence[np.ndarray], y: np.ndarray, degree: int) ->
             coef, *_ = np.linalg.lstsq(a, y, rcond=None)
             return a @ coef, a.shape[1]
     return np.full_like(y, y.mean()), 1
+
+
+def gcv_polynomial_fit(x: np.ndarray, y: np.ndarray, max_degree: int) -> tuple[np.ndarray, int]:
+    """Polynomial in one column whose degree (up to ``max_degree``) has the least generalised cross-validation.
+
+    Returns
+    -------
+    fitted : ndarray
+        The fit at the data [same unit as ``y``].
+    n_terms : int
+        Coefficients of the degree chosen.
+
+    Notes
+    -----
+    :math:`GCV(p) = n\\,RSS_p / (n - p)^2` (Craven & Wahba 1979), over the
+    degrees whose p coefficients the points determine with two to spare. A
+    fixed low degree leaves the curve's misfit in the residuals; a residual
+    bootstrap would redraw that misfit as if it were scatter (Davison &
+    Hinkley 1997, sec. 7.6: residuals from a fit that follows the curve).
+    """
+    y = np.asarray(y, float)
+    best = None
+    for d in range(1, int(max_degree) + 1):
+        if d + 3 > y.size:
+            break
+        fitted, p = polynomial_fit([x], y, d)
+        if p != d + 1:
+            break
+        rss = float(np.sum((y - fitted) ** 2))
+        gcv = y.size * rss / (y.size - p) ** 2
+        if best is None or gcv < best[0]:
+            best = (gcv, fitted, p)
+    if best is None:
+        return polynomial_fit([x], y, max_degree)
+    return best[1], best[2]
 
 
 def residual_bootstrap(y, fitted, rng: np.random.Generator, *, n_params: int = 0, groups=None,
@@ -185,16 +226,35 @@ def _setpoint_groups(df: pd.DataFrame, cols: Sequence[str]) -> np.ndarray:
     return np.array(["|".join(t) for t in zip(*keys)])
 
 
+def _gcv_fuel_surface(s, t, q, max_degree: int) -> tuple[np.ndarray, int]:
+    """The fuel surface (``engine_map.fit_fuel_surface``) of the degree, up to ``max_degree``, of least GCV of
+    its relative residuals (:func:`gcv_polynomial_fit`): ``(fit at the points [g/s], coefficients)``."""
+    best = None
+    for d in range(1, int(max_degree) + 1):
+        surface, used = em.fit_fuel_surface(s, t, q, d)
+        p = (used + 1) * (used + 2) // 2
+        if used != d or p + 2 > q.size:
+            break
+        fitted = surface(s, t)
+        rss = float(np.sum((q / fitted - 1.0) ** 2))
+        gcv = q.size * rss / (q.size - p) ** 2
+        if best is None or gcv < best[0]:
+            best = (gcv, fitted, p)
+    if best is None:
+        surface, used = em.fit_fuel_surface(s, t, q, 1)
+        return surface(s, t), (used + 1) * (used + 2) // 2
+    return best[1], best[2]
+
+
 def resample_engine_map(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
-    """Fuel of the firing points about a smooth fuel-per-revolution surface (relative residuals, all points
-    exchangeable); motoring torque about a quadratic in speed."""
+    """Fuel of the firing points about a smooth fuel-per-revolution surface of the degree of least GCV
+    (relative residuals, all points exchangeable); motoring torque about a quadratic in speed."""
     out = df.copy()
     kind = df["kind"].astype(str).to_numpy()
     firing = kind != "motoring"
     s, t, q = (df.loc[firing, c].to_numpy(float) for c in ("speed_rpm", "torque_Nm", "fuel_g_per_s"))
-    surface, d = em.fit_fuel_surface(s, t, q, ENGINE_FUEL_DEGREE)
-    out.loc[firing, "fuel_g_per_s"] = residual_bootstrap(q, surface(s, t), rng, n_params=(d + 1) * (d + 2) // 2,
-                                                         relative=True)
+    fitted, p = _gcv_fuel_surface(s, t, q, ENGINE_FUEL_MAX_DEGREE)
+    out.loc[firing, "fuel_g_per_s"] = residual_bootstrap(q, fitted, rng, n_params=p, relative=True)
     mot = ~firing
     if mot.sum() > MOTORING_DEGREE + 2:
         ms, mt = df.loc[mot, "speed_rpm"].to_numpy(float), df.loc[mot, "torque_Nm"].to_numpy(float)
@@ -246,7 +306,12 @@ def resample_trans_spin(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
 
 
 def resample_converter(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
-    """Input and output torque about cubics in speed ratio (the input speed is held), wild bootstrap.
+    """Input and output torque about polynomials in speed ratio (the input speed is held), wild bootstrap.
+
+    The degree of each is chosen by GCV (:func:`gcv_polynomial_fit`): the torque ratio bends sharply where
+    it reaches 1 (the coupling point), which a cubic misses by several times the stand's scatter; that
+    misfit, sign-flipped by the wild bootstrap, made every replicate a systematically different (lower
+    torque ratio near coupling) converter.
 
     The scatter's size changes along the sweep (relative and absolute stand noise) while the absorbed
     torque falls by an order of magnitude towards coupling: residuals exchanged between points would put a
@@ -257,7 +322,7 @@ def resample_converter(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
     sr = df["speed_ratio"].to_numpy(float)
     for col in ("input_torque_Nm", "output_torque_Nm"):
         y = df[col].to_numpy(float)
-        fit, p = polynomial_fit([sr], y, CONVERTER_DEGREE)
+        fit, p = gcv_polynomial_fit(sr, y, CONVERTER_MAX_DEGREE)
         out[col] = residual_bootstrap(y, fit, rng, n_params=p, wild=True)
     return out
 
@@ -676,10 +741,9 @@ def basic_interval(nominal, q_lo, q_hi):
 
     It corrects a shift of the replicates from the nominal when the nominal
     is shifted as much from the truth (Davison & Hinkley 1997, eq. 5.6). On
-    the synthetic kit the replicates shift but the nominal does not (the shift
-    comes from the resampling, not the derivation: ``docs/uncertainty.md``),
-    so :func:`summarise` reports the percentile interval and keeps this one
-    beside it.
+    the synthetic kit the nominal's error against the truth is centred on
+    zero (``docs/uncertainty.md``), so :func:`summarise` reports the
+    percentile interval and keeps this one beside it.
     """
     nominal = np.asarray(nominal, float)
     return 2 * nominal - np.asarray(q_hi, float), 2 * nominal - np.asarray(q_lo, float)
