@@ -57,6 +57,7 @@ from pipeline.fuel_meter import fuel_meter_part
 from pipeline.line_pressure import braked_stop_mask, line_pressure_fit, pressure_for_gear
 from pipeline.provenance import write_json, write_netcdf
 from pipeline.readers import read
+from pipeline.uncertainty_sets import INPUT_KINDS, INPUT_NAMES, JOINT, present_inputs  # noqa: F401 (re-exported)
 from pipeline.road_load import coast_spin_force, road_load_part, split_runs
 from pipeline.torque_converter import converter_table
 from pipeline.transmission import SETPOINT_TOL, setpoints, transmission_tables
@@ -406,8 +407,8 @@ INPUTS = (
     ResampledInput("accessory_load", "accessory_load", resample_accessories,
                    "case bootstrap of tests per test weight and cycle"),
 )
-INPUT_NAMES = tuple(i.name for i in INPUTS)
-JOINT = "joint"
+if tuple((i.name, i.kind) for i in INPUTS) != tuple(INPUT_KINDS.items()):
+    raise ImportError("pipeline.uncertainty.INPUTS and pipeline.uncertainty_sets.INPUT_KINDS differ")
 
 
 def input_rng(seed: int, replicate: int, name: str) -> np.random.Generator:
@@ -422,11 +423,6 @@ def inputs_of_set(set_name: str, present: Sequence[str]) -> list[str]:
     if set_name not in INPUT_NAMES:
         raise ValueError(f"an uncertainty set is '{JOINT}' or one of {', '.join(INPUT_NAMES)}, found {set_name!r}")
     return [set_name]
-
-
-def present_inputs(kit) -> list[str]:
-    """The resampled inputs this kit has a file for."""
-    return [i.name for i in INPUTS if kit.has(i.kind)]
 
 
 def resample_frames(kit, names: Sequence[str], seed: int, replicate: int, ctx: Mapping,

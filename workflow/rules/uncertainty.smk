@@ -4,10 +4,10 @@
 # batches of replicates, one Snakemake job each, so the work scales out like a study's batches.
 # Settings: the validated config["uncertainty"] block (pipeline/workflow_config.py).
 
-from pipeline.uncertainty import INPUT_NAMES, JOINT, present_inputs  # noqa: E402
+from pipeline.uncertainty_sets import INPUT_NAMES, JOINT, present_inputs  # noqa: E402  (light: read at parse time)
 
 UNCERTAINTY = WORKFLOW_CONFIG.uncertainty
-UNCERTAINTY_CODE = ["pipeline/uncertainty.py", "pipeline/engine_map.py", "pipeline/inertia.py",
+UNCERTAINTY_CODE = ["pipeline/uncertainty.py", "pipeline/uncertainty_sets.py", "pipeline/engine_map.py", "pipeline/inertia.py",
                     "pipeline/transmission.py", "pipeline/torque_converter.py", "pipeline/line_pressure.py",
                     "pipeline/road_load.py", "pipeline/fuel_meter.py", "pipeline/accessories.py",
                     "workflow/scripts/uncertainty_batch.py"]
@@ -73,7 +73,7 @@ rule uncertainty_summary:
     input:
         batches=uncertainty_batches,
         results="reports/{vehicle}/results.csv",
-        code=code("pipeline/uncertainty.py", "workflow/scripts/uncertainty_summary.py"),
+        code=code("pipeline/uncertainty.py", "pipeline/uncertainty_sets.py", "workflow/scripts/uncertainty_summary.py"),
     output:
         csv="reports/{vehicle}/uncertainty.csv",
         prov="reports/{vehicle}/uncertainty.csv.prov.json",

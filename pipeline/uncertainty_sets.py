@@ -1,0 +1,31 @@
+"""The uncertainty step's sets, by name, without the resampling code (docs/uncertainty.md).
+
+The workflow reads these when it parses its rules (``workflow/rules/uncertainty.smk``:
+the ``set`` wildcard, the batches of a vehicle), so this module imports nothing
+heavy: importing :mod:`pipeline.uncertainty` (pandas, xarray, the derivations)
+at parse time cost every build, a no-op included, about 0.6 s.
+:mod:`pipeline.uncertainty` checks that its ``INPUTS`` are these, in this order.
+"""
+
+from __future__ import annotations
+
+#: each resampled input's name and the kit file (``KIT.md`` kind) it redraws, in derivation order
+INPUT_KINDS: dict[str, str] = {
+    "engine_map": "engine_map",
+    "engine_spindown": "engine_spindown",
+    "trans_efficiency": "trans_efficiency",
+    "trans_spin_loss": "trans_spin_loss",
+    "torque_converter": "torque_converter",
+    "line_pressure": "line_pressure",
+    "coastdown_drive": "coastdown_drive",
+    "fuel_meter": "fuel_meter",
+    "accessory_load": "accessory_load",
+}
+INPUT_NAMES = tuple(INPUT_KINDS)
+#: the set in which every present input is resampled (the interval)
+JOINT = "joint"
+
+
+def present_inputs(kit) -> list[str]:
+    """The resampled inputs this kit has a file for."""
+    return [name for name, kind in INPUT_KINDS.items() if kit.has(kind)]
