@@ -1443,3 +1443,55 @@ def engine_attributes(
             sort_keys=True),
         **{k: float(v) for k, v in key_numbers_.items()},
     }
+
+
+def kit_engine_map(kit, map_df: pd.DataFrame, wot_df: pd.DataFrame | None, *, inertia: dict, grid: dict,
+                   fuel_meter_ratio: float | None = None, **files):
+    """``engine.nc`` of a kit as the ``engine_map`` rule makes it: the map, its key numbers and attributes.
+
+    Parameters
+    ----------
+    kit : Kit
+        The vehicle's kit (engine and fuel settings of ``vehicle.yaml``).
+    map_df, wot_df : DataFrame
+        ``engine_map`` and ``wot_dyno`` as read (or resampled, ``pipeline.uncertainty``).
+    inertia : dict
+        ``parts/inertia.json``'s ``inertia`` record (``engine_kgm2``, ``total_kgm2``) [kg m²].
+    grid : dict
+        The rule's gridding parameters (``config engine``).
+    fuel_meter_ratio : float, optional
+        Meter over bag fuel [-], when the idle fuel was read by the fuel meter.
+    **files
+        ``file`` and ``wot_file`` named in the events.
+
+    Returns
+    -------
+    tuple
+        ``(result, key_numbers, idle_fuel_map_g_per_s)``: the :func:`build_engine_map` result, its
+        dataset's attributes set (:func:`engine_attributes`), :func:`key_numbers`, and the idle fuel
+        on the map's basis [g/s].
+    """
+    eng = kit.config.engine
+    fuels = kit.config.fuels
+    map_fuel, veh_fuel = fuels[eng.map_fuel.value], fuels["vehicle"]
+    idle = eng.idle_fuel_g_per_s
+    idle_map = idle_fuel_on_map_basis(idle.value, instrument=idle.instrument,
+                                      fuel_lhv_MJ_per_kg=fuels[idle.fuel].lhv_MJ_per_kg.value,
+                                      map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
+                                      fuel_meter_ratio=fuel_meter_ratio)
+    r = build_engine_map(map_df, wot_df, idle_speed_rpm=eng.idle_speed_rpm.value, idle_fuel_map_g_per_s=idle_map,
+                         full_load_throttle_pct=eng.full_load_throttle_pct.value,
+                         map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
+                         vehicle_fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value, **files, **grid)
+    firing = map_df.loc[map_df["kind"].astype(str) != "motoring", "speed_rpm"]
+    keys = key_numbers(r.dataset, fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value,
+                       map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value, max_torque=r.max_torque,
+                       firing_speed_range_rpm=(float(firing.min()), float(firing.max())))
+    r.dataset.attrs.update(engine_attributes(
+        r, title=f"{kit.config.name}: engine fuel map and torque curves", vehicle=kit.vehicle,
+        fuel_name=veh_fuel.name, fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value, map_fuel_name=map_fuel.name,
+        map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value, idle_speed_rpm=eng.idle_speed_rpm.value,
+        idle_fuel_map_g_per_s=idle_map, engine_inertia_kgm2=inertia["engine_kgm2"],
+        total_inertia_kgm2=inertia["total_kgm2"], displacement_L=eng.displacement_L.value,
+        full_load_throttle_pct=eng.full_load_throttle_pct.value, key_numbers_=keys))
+    return r, keys, idle_map

@@ -438,3 +438,20 @@ def coast_spin_force(transmission, line_pressure: Mapping, gear_ratios, final_dr
         return wheel_spin_force_N(speed_mps, gear, spin_loss, gear_ratios, final_drive_ratio, rolling_radius_m)
 
     return force, {str(g): p.tolist() for g, p in pressures.items()}
+
+
+def coast_engine_torque(engine_nc, coast_engine_torque_Nm: float | None) -> float | Callable:
+    """The engine's torque during a coastdown in drive, as the ``driveline_road_load`` rule takes it [Nm].
+
+    A declared constant (``config driveline.coast_engine_torque_Nm``), or else the engine
+    back-driven at the input speed with fuel cut and the converter clutch locked: the
+    motoring curve of ``engine_nc`` (a path), constant beyond its ends.
+    """
+    if coast_engine_torque_Nm is not None:
+        return float(coast_engine_torque_Nm)
+    import xarray as xr
+
+    with xr.open_dataset(engine_nc, engine="netcdf4") as f:
+        mot_speed = f["speed_rpm"].to_numpy()
+        mot_torque = f["motoring_torque_Nm"].to_numpy()
+    return lambda n: np.interp(n, mot_speed, mot_torque)

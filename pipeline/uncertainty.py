@@ -58,7 +58,7 @@ from pipeline.line_pressure import braked_stop_mask, line_pressure_fit, pressure
 from pipeline.provenance import write_json, write_netcdf
 from pipeline.readers import read
 from pipeline.uncertainty_sets import INPUT_KINDS, INPUT_NAMES, JOINT, present_inputs  # noqa: F401 (re-exported)
-from pipeline.road_load import coast_spin_force, road_load_part, split_runs
+from pipeline.road_load import coast_engine_torque, coast_spin_force, road_load_part, split_runs
 from pipeline.torque_converter import converter_table
 from pipeline.transmission import SETPOINT_TOL, setpoints, transmission_tables
 
@@ -561,35 +561,12 @@ def derive_set(kit, frames: Mapping[str, pd.DataFrame], nominal_dir: str | Path,
 
 
 def _engine(kit, frame, parts, ctx) -> xr.Dataset:
-    """engine.nc as workflow/scripts/engine_map.py makes it."""
-    eng = kit.config.engine
-    fuels = kit.config.fuels
-    map_fuel, veh_fuel = fuels[eng.map_fuel.value], fuels["vehicle"]
-    idle = eng.idle_fuel_g_per_s
+    """engine.nc as the engine_map rule makes it (pipeline.engine_map.kit_engine_map, its one copy)."""
+    idle = kit.config.engine.idle_fuel_g_per_s
     ratio = float(parts["fuel_meter"]["fuel_meter_ratio"]) if idle.instrument == "fuel_meter" else None
-    idle_map = em.idle_fuel_on_map_basis(idle.value, instrument=idle.instrument,
-                                         fuel_lhv_MJ_per_kg=fuels[idle.fuel].lhv_MJ_per_kg.value,
-                                         map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
-                                         fuel_meter_ratio=ratio)
-    df, wot = frame("engine_map"), frame("wot_dyno")
-    r = em.build_engine_map(df, wot, idle_speed_rpm=eng.idle_speed_rpm.value, idle_fuel_map_g_per_s=idle_map,
-                            full_load_throttle_pct=eng.full_load_throttle_pct.value,
-                            map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
-                            vehicle_fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value, **ctx["grid"])
-    firing = df.loc[df["kind"].astype(str) != "motoring", "speed_rpm"]
-    keys = em.key_numbers(r.dataset, fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value,
-                          map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value, max_torque=r.max_torque,
-                          firing_speed_range_rpm=(float(firing.min()), float(firing.max())))
-    inertia = parts["inertia"]["inertia"]
-    ds = r.dataset
-    ds.attrs.update(em.engine_attributes(
-        r, title=f"{kit.config.name}: engine fuel map and torque curves", vehicle=kit.vehicle,
-        fuel_name=veh_fuel.name, fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value, map_fuel_name=map_fuel.name,
-        map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value, idle_speed_rpm=eng.idle_speed_rpm.value,
-        idle_fuel_map_g_per_s=idle_map, engine_inertia_kgm2=inertia["engine_kgm2"],
-        total_inertia_kgm2=inertia["total_kgm2"], displacement_L=eng.displacement_L.value,
-        full_load_throttle_pct=eng.full_load_throttle_pct.value, key_numbers_=keys))
-    return ds
+    r, _, _ = em.kit_engine_map(kit, frame("engine_map"), frame("wot_dyno"), inertia=parts["inertia"]["inertia"],
+                                grid=ctx["grid"], fuel_meter_ratio=ratio)
+    return r.dataset
 
 
 def _road_load(kit, frame, parts, out_dir: Path, ctx) -> dict:
@@ -599,14 +576,7 @@ def _road_load(kit, frame, parts, out_dir: Path, ctx) -> dict:
         trans = f.load()
     line_pressure = parts["line_pressure"]["line_pressure"]
     radius = parts["rolling_radius"]["rolling_radius_m"]
-    t_coast = ctx["coast_engine_torque_Nm"]
-    if t_coast is None:
-        with xr.open_dataset(out_dir / "engine.nc", engine="netcdf4") as f:
-            mot_speed = f["speed_rpm"].to_numpy()
-            mot_torque = f["motoring_torque_Nm"].to_numpy()
-        coast_torque = lambda n: np.interp(n, mot_speed, mot_torque)  # noqa: E731 - as the rule script
-    else:
-        coast_torque = float(t_coast)
+    coast_torque = coast_engine_torque(out_dir / "engine.nc", ctx["coast_engine_torque_Nm"])
     force, _ = coast_spin_force(trans, line_pressure, tr.gear_ratios.value, tr.final_drive_ratio.value, radius,
                                 oil_temp_C=ctx["oil_temp_C"], engine_torque_Nm=coast_torque)
     weights = {n: (w.etw_lb.value, w.road_load_SI()) for n, w in kit.config.test_weights.items()}

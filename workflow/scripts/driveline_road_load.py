@@ -3,14 +3,13 @@
 import json
 import logging
 
-import numpy as np
 import xarray as xr
 
 from pipeline import figures, plausibility
 from pipeline.kit import load_kit
 from pipeline.provenance import write_json, write_png, write_provenance
 from pipeline.readers import read
-from pipeline.road_load import coast_spin_force, road_load_part
+from pipeline.road_load import coast_engine_torque, coast_spin_force, road_load_part
 from pipeline.workflow import run
 
 
@@ -24,14 +23,7 @@ def main(sm):
     r = json.loads(open(sm.input.rolling_radius, encoding="utf-8").read())["rolling_radius_m"]
     oil = sm.params.oil_temp_C
     t_coast = sm.params.coast_engine_torque_Nm
-    if t_coast is None:
-        # coasting in drive: fuel cut, converter clutch locked, the engine back-driven at the input speed
-        with xr.open_dataset(sm.input.engine, engine="netcdf4") as f:
-            mot_speed = f["speed_rpm"].to_numpy()
-            mot_torque = f["motoring_torque_Nm"].to_numpy()
-        coast_torque = lambda n: np.interp(n, mot_speed, mot_torque)  # noqa: E731 - constant beyond the ends
-    else:
-        coast_torque = float(t_coast)
+    coast_torque = coast_engine_torque(sm.input.engine, t_coast)
     force, pressures = coast_spin_force(trans, line_pressure, tr.gear_ratios.value, tr.final_drive_ratio.value, r,
                                         oil_temp_C=oil, engine_torque_Nm=coast_torque)
     weights = {n: (w.etw_lb.value, w.road_load_SI()) for n, w in kit.config.test_weights.items()}

@@ -28,32 +28,13 @@ def main(smk):
         with open(smk.input.fuel_meter, encoding="utf-8") as f:
             ratio = float(json.load(f)["fuel_meter_ratio"])
         inputs["fuel_meter"] = smk.input.fuel_meter
-    idle_map = em.idle_fuel_on_map_basis(idle.value, instrument=idle.instrument,
-                                         fuel_lhv_MJ_per_kg=fuels[idle.fuel].lhv_MJ_per_kg.value,
-                                         map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
-                                         fuel_meter_ratio=ratio)
     grid = dict(smk.params.grid)
-    r = em.build_engine_map(df, wot, idle_speed_rpm=eng.idle_speed_rpm.value, idle_fuel_map_g_per_s=idle_map,
-                            full_load_throttle_pct=eng.full_load_throttle_pct.value,
-                            map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
-                            vehicle_fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value,
-                            file=meta["file"], wot_file=wmeta["file"], **grid)
-    firing = df.loc[df["kind"].astype(str) != "motoring", "speed_rpm"]
-    keys = em.key_numbers(r.dataset, fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value,
-                          map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value, max_torque=r.max_torque,
-                          firing_speed_range_rpm=(float(firing.min()), float(firing.max())))
-    events = r.events + plausibility.check_engine(kit, keys, meta["file"])
     with open(smk.input.inertia, encoding="utf-8") as f:
         inertia = json.load(f)["inertia"]
-
+    r, keys, idle_map = em.kit_engine_map(kit, df, wot, inertia=inertia, grid=grid, fuel_meter_ratio=ratio,
+                                          file=meta["file"], wot_file=wmeta["file"])
+    events = r.events + plausibility.check_engine(kit, keys, meta["file"])
     ds = r.dataset
-    ds.attrs.update(em.engine_attributes(
-        r, title=f"{kit.config.name}: engine fuel map and torque curves", vehicle=kit.vehicle,
-        fuel_name=veh_fuel.name, fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value, map_fuel_name=map_fuel.name,
-        map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value, idle_speed_rpm=eng.idle_speed_rpm.value,
-        idle_fuel_map_g_per_s=idle_map, engine_inertia_kgm2=inertia["engine_kgm2"],
-        total_inertia_kgm2=inertia["total_kgm2"], displacement_L=eng.displacement_L.value,
-        full_load_throttle_pct=eng.full_load_throttle_pct.value, key_numbers_=keys))
     for e in r.events:
         log.info("%s: %s (%s)", e.action, e.what, e.reason)
     log.info("grid %d x %d (%g-%g rpm, %g-%g Nm); peak %.1f Nm @ %g rpm, %.1f kW @ %g rpm; min BSFC %.1f g/kWh "
