@@ -277,33 +277,30 @@ def resample_spindown(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
     return out
 
 
-def resample_trans_efficiency(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
-    """Output torque about a quadratic surface in input speed and torque, per gear, oil temperature and pressure."""
+def _per_setpoint_residual_bootstrap(df: pd.DataFrame, column: str, x_columns: Sequence[str], degree: int,
+                                     rng) -> pd.DataFrame:
+    """``column`` about a polynomial in ``x_columns`` of ``degree``, per gear, oil temperature and pressure."""
     out = df.copy()
     groups = _setpoint_groups(df, ["gear", "oil_temp_C", "line_pressure_bar"])
-    y = df["output_torque_Nm"].to_numpy(float)
+    y = df[column].to_numpy(float)
     new = y.copy()
     for g in np.unique(groups):
         i = np.flatnonzero(groups == g)
-        fit, p = polynomial_fit([df["input_speed_rpm"].to_numpy(float)[i], df["input_torque_Nm"].to_numpy(float)[i]],
-                                y[i], TRANS_EFF_DEGREE)
+        fit, p = polynomial_fit([df[c].to_numpy(float)[i] for c in x_columns], y[i], degree)
         new[i] = residual_bootstrap(y[i], fit, rng, n_params=p)
-    out["output_torque_Nm"] = new
+    out[column] = new
     return out
+
+
+def resample_trans_efficiency(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
+    """Output torque about a quadratic surface in input speed and torque, per gear, oil temperature and pressure."""
+    return _per_setpoint_residual_bootstrap(df, "output_torque_Nm", ["input_speed_rpm", "input_torque_Nm"],
+                                            TRANS_EFF_DEGREE, rng)
 
 
 def resample_trans_spin(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
     """Spin-loss torque about a quadratic in input speed, per gear, oil temperature and pressure."""
-    out = df.copy()
-    groups = _setpoint_groups(df, ["gear", "oil_temp_C", "line_pressure_bar"])
-    y = df["loss_torque_Nm"].to_numpy(float)
-    new = y.copy()
-    for g in np.unique(groups):
-        i = np.flatnonzero(groups == g)
-        fit, p = polynomial_fit([df["input_speed_rpm"].to_numpy(float)[i]], y[i], SPIN_DEGREE)
-        new[i] = residual_bootstrap(y[i], fit, rng, n_params=p)
-    out["loss_torque_Nm"] = new
-    return out
+    return _per_setpoint_residual_bootstrap(df, "loss_torque_Nm", ["input_speed_rpm"], SPIN_DEGREE, rng)
 
 
 def resample_converter(df: pd.DataFrame, rng, ctx) -> pd.DataFrame:
