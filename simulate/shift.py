@@ -249,7 +249,7 @@ def table_gear(p, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps, engin
     return gear
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def choose_gear(p, ratio, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps,
                 engine_power_W, time_in_gear_s, slip_rpm=0.0, rise_rpm=0.0):
     """The gear the kit's strategy picks at a controller decision, 0-based.
@@ -304,17 +304,10 @@ def initial_gear(m, p, speed_mps, gear0, neutral):
             v = speed_mps
             p_guess = (p.road_load_A_N + p.road_load_B_N_per_mps * v + p.road_load_C_N_per_mps2 * v * v) * v / 0.9 \
                 + p.accessory_load_W
-            if int(p.shift_strategy_code) == TABLE:
-                for _ in range(n_gears):
-                    g2 = table_gear(p, m.su_p, m.su_v, m.su_len, m.sd_p, m.sd_v, m.sd_len, gear, v, p_guess)
-                    if g2 == gear:
-                        break
-                    gear = g2
-            else:
-                for _ in range(n_gears):
-                    g2 = alphashift_gear(m.ratio, p, m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.su_p, m.su_v, m.su_len,
-                                         m.sd_p, m.sd_v, m.sd_len, gear, v, p_guess, 1e9)
-                    if g2 == gear:
-                        break
-                    gear = g2
+            for _ in range(n_gears):
+                g2 = choose_gear(p, m.ratio, m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.su_p, m.su_v, m.su_len, m.sd_p,
+                                 m.sd_v, m.sd_len, int(gear), v, p_guess, 1e9, 0.0, 0.0)
+                if g2 == gear:
+                    break
+                gear = g2
     return min(gear, n_gears - 1)
