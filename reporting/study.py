@@ -15,7 +15,7 @@ import pandas as pd
 
 from reporting import figures as F
 from reporting.figures import plt
-from simulate.sweep import FACTORS
+from simulate.study_file import FACTORS
 
 TEMPLATES = Path(__file__).with_name("templates")
 

@@ -4,8 +4,11 @@ What is checked, from the files themselves: every module of ``simulate/`` that
 holds numba-compiled code (``@njit``) is in ``JIT_CODE`` (the compile job's
 inputs; its machine code depends on them), and every ``simulate`` module a
 simulate job imports (found by importing what ``workflow/scripts/simulate_vehicle.py``
-imports, in a new process) is in ``SIMULATE_CODE``. A module missing from a list
-is a rule that does not rerun when that module changes (``audit_loop.py`` was).
+imports, in a new process) is in ``SIMULATE_CODE``, and likewise every one a study
+batch job imports (``workflow/scripts/study_batch.py``) is in ``SWEEP_CODE`` or the
+``CORE_CODE`` every rule has (``workflow/rules/study.smk``, ``common.smk``). A module
+missing from a list is a rule that does not rerun when that module changes
+(``audit_loop.py`` was, in both).
 """
 
 from __future__ import annotations
@@ -19,9 +22,9 @@ ROOT = Path(__file__).resolve().parents[1]
 RULES = ROOT / "workflow" / "rules" / "simulate.smk"
 
 
-def _list(name: str) -> set[str]:
-    """The string list assigned to ``name`` at the top of simulate.smk."""
-    text = RULES.read_text(encoding="utf-8")
+def _list(name: str, rules: Path = RULES) -> set[str]:
+    """The string list assigned to ``name`` at the top of a rules file (simulate.smk unless told)."""
+    text = rules.read_text(encoding="utf-8")
     start = text.index(f"{name} = [")
     end = text.index("]", start) + 1
     return set(ast.literal_eval(text[start + len(name) + 3:end]))
@@ -33,8 +36,8 @@ def test_every_compiled_module_is_an_input_of_the_compile_job():
     assert jit - _list("JIT_CODE") == set()
 
 
-def test_every_module_a_simulate_job_imports_is_its_input():
-    script = ROOT / "workflow" / "scripts" / "simulate_vehicle.py"
+def _simulate_modules_imported_by(script: Path) -> set[str]:
+    """The ``simulate/`` files a rule script loads: its ``simulate`` imports, imported in a new process."""
     tree = ast.parse(script.read_text(encoding="utf-8"))
     mods = sorted({n.module if isinstance(n, ast.ImportFrom) else a.name
                    for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom))
@@ -50,4 +53,16 @@ def test_every_module_a_simulate_job_imports_is_its_input():
     imported = {("simulate/__init__.py" if m == "simulate" else m.replace(".", "/") + ".py")
                 for m in r.stdout.split()}
     assert len(imported) > 3
+    return imported
+
+
+def test_every_module_a_simulate_job_imports_is_its_input():
+    imported = _simulate_modules_imported_by(ROOT / "workflow" / "scripts" / "simulate_vehicle.py")
     assert imported - _list("SIMULATE_CODE") == set()
+
+
+def test_every_module_a_study_batch_imports_is_its_input():
+    imported = _simulate_modules_imported_by(ROOT / "workflow" / "scripts" / "study_batch.py")
+    rules = ROOT / "workflow" / "rules"
+    assert "simulate/sweep.py" in imported
+    assert imported - _list("SWEEP_CODE", rules / "study.smk") - _list("CORE_CODE", rules / "common.smk") == set()

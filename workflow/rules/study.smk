@@ -1,11 +1,12 @@
 # Sweeps: studies/<study>.yaml -> batches of variants -> one table and a summary page.
 
-from simulate.sweep import n_batches, read_study  # noqa: E402
+from simulate.study_file import n_batches, read_study  # noqa: E402  (light: read at parse time)
 
 STUDIES = sorted(p.stem for p in Path("studies").glob("*.yaml"))
-SWEEP_CODE = ["simulate/sweep.py", "simulate/errors.py", "simulate/params.py", "simulate/scalars.py",
-              "simulate/inputs.py", "simulate/stages.py", "simulate/core.py", "simulate/lookup.py",
-              "simulate/shift.py", "simulate/results.py", "simulate/audit.py"]
+SWEEP_CODE = ["simulate/__init__.py", "simulate/sweep.py", "simulate/study_file.py", "simulate/errors.py",
+              "simulate/params.py", "simulate/scalars.py", "simulate/inputs.py", "simulate/stages.py",
+              "simulate/core.py", "simulate/lookup.py", "simulate/shift.py", "simulate/results.py",
+              "simulate/audit.py", "simulate/audit_loop.py"]
 
 
 def _study(name):
@@ -60,7 +61,7 @@ rule study_summary:
     input:
         batches=study_batches,
         study="studies/{study}.yaml",
-        code=code("simulate/sweep.py", "reporting/study.py", "reporting/templates/study.html.j2",
+        code=code("simulate/study_file.py", "reporting/study.py", "reporting/templates/study.html.j2",
                   "workflow/scripts/study_summary.py"),
     output:
         csv="reports/studies/{study}/results.csv",

@@ -5,7 +5,7 @@ import pandas as pd
 from pipeline.provenance import write_provenance, write_text
 from pipeline.workflow import run
 from reporting.study import build_summary
-from simulate.sweep import read_study
+from simulate.study_file import read_study
 
 
 def main(smk):
