@@ -124,10 +124,10 @@ def _bench_run(setup, params, derived, args, tw: str, cycle: str, repeats: int) 
     """
     import numpy as np
 
-    from simulate import audit, core, inputs, results
+    from simulate import audit, core, inputs
 
     model = derived.model(setup, tw, params)
-    sdt, sched = inputs.read_cycle(results.cycle_path(setup, cycle, _cycles_dir(args)))
+    sdt, sched = inputs.read_cycle(inputs.cycle_path(setup, cycle, _cycles_dir(args)))
     bounds = np.asarray(setup.cycles[cycle], dtype=float)
     ref = audit.read_engine_reference(derived.files["engine"])
     arrays = ref.arrays
@@ -146,6 +146,8 @@ def _bench_run(setup, params, derived, args, tw: str, cycle: str, repeats: int) 
     first = (time.perf_counter() - t0) * 1e3
     if repeats == 0:
         return {"first_ms": first}
+    from simulate import results  # the run's tables (pandas): timed below, not part of the cold run
+
     loop = timed(lambda: core.run_audited(model, arrays, sched, sdt, bounds, opts))
     bare = timed(lambda: core.run(model, sched, sdt, bounds, opts))
     whole = timed(lambda: results.simulate_run(model, sdt, sched, bounds, test_weight=tw, cycle=cycle,

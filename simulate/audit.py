@@ -36,9 +36,9 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from simulate import audit_loop as al
 from simulate.audit_loop import (  # noqa: F401  (the audit's names, defined beside the checks)
@@ -46,6 +46,9 @@ from simulate.audit_loop import (  # noqa: F401  (the audit's names, defined bes
 )
 from simulate.errors import InputError
 from simulate.scalars import Scalars
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: the fuel-side checks compare two bilinear lookups of the same table, one in the loop and
 #: one in the check: they agree to rounding [-]
@@ -165,6 +168,8 @@ def check_table(chk: np.ndarray, acc: pd.DataFrame, p: Scalars, ref: EngineRefer
     then sits below it and the difference leaves as exhaust heat (the realised efficiency of
     the phase drops; it can never rise above the map's).
     """
+    import pandas as pd  # here, not at the top: a run reads engine.nc through this module without pandas
+
     dt = float(p.step_s)
     seg = np.asarray(list(segment_phases))
     eta_peak = peak_efficiency(ref, p.fuel_lhv_J_per_g)

@@ -61,6 +61,7 @@ import numpy as np
 from numba import njit
 
 from simulate import audit_loop as al
+from simulate import numba_startup  # noqa: F401  (numba's CPU target without its BLAS probe: see there)
 from simulate import stages as st
 from simulate.params import STEP_S_RANGE
 from simulate.lookup import at, at2, bilinear, bilinear3, interp1_row, locate, slope

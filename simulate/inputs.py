@@ -17,6 +17,7 @@ run's temperature here (held at the end values outside the tested range).
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import json
 import math
@@ -571,6 +572,56 @@ def load_vehicle(derived_dir: str | Path) -> tuple[VehicleSetup, SimulationParam
     return setup, params, load_derived(d, setup, params)
 
 
+def cycle_path(setup: VehicleSetup, cycle: str, cycles_dir: str | Path) -> Path:
+    """Schedule file of a cycle: the kit's own, or ``<cycles_dir>/<cycle>.csv``."""
+    if cycle in setup.cycle_files:
+        return Path(setup.cycle_files[cycle])
+    return Path(cycles_dir) / f"{cycle}.csv"
+
+
+def _read_csv_columns(path: Path, columns: Sequence[str]) -> tuple[dict[str, list[str]], list[int]]:
+    """The named columns of a CSV file as text, and each data row's line number (blank lines skipped).
+
+    The csv module, not pandas: pandas is most of a new process's import time
+    (about 0.16 s), and a schedule is two columns of numbers.
+
+    Raises
+    ------
+    InputError
+        The file is unreadable or empty, a column is missing, or a row has more fields than the header.
+    """
+    expected = f"a CSV with columns {', '.join(columns)}"
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as fh:
+            rows = [(n, row) for n, row in enumerate(csv.reader(fh), start=1) if row]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise InputError(path, expected, found=str(exc)) from exc
+    if not rows:
+        raise InputError(path, expected, found="an empty file")
+    header = rows[0][1]
+    for col in columns:
+        if col not in header:
+            raise InputError(path, f"columns {', '.join(columns)}", column=col, found=header)
+    width = len(header)
+    for n, row in rows[1:]:
+        if len(row) > width:
+            raise InputError(path, f"{width} fields a row, as the header", line=n, found=len(row))
+    where = {col: header.index(col) for col in columns}
+    values = {col: [row[i] if i < len(row) else "" for _, row in rows[1:]] for col, i in where.items()}
+    return values, [n for n, _ in rows[1:]]
+
+
+def _numbers(texts: Sequence[str]) -> np.ndarray:
+    """Decimal numbers from text, NaN where a text is not one (float's grammar, without '_' separators)."""
+    out = np.empty(len(texts))
+    for i, text in enumerate(texts):
+        try:
+            out[i] = math.nan if "_" in text else float(text)
+        except ValueError:
+            out[i] = math.nan
+    return out
+
+
 def read_cycle(path: str | Path) -> tuple[float, np.ndarray]:
     """A drive schedule ``time_s,speed_mph`` at a uniform step, as target speeds.
 
@@ -581,33 +632,24 @@ def read_cycle(path: str | Path) -> tuple[float, np.ndarray]:
     speed_mps : ndarray
         Target speed at ``0, step_s, 2·step_s, ...`` [m/s].
     """
-    import pandas as pd  # here, not at the top: compiling the loop (simulate.compiled) needs no pandas
-
     path = Path(path)
-    try:
-        df = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise InputError(path, "a CSV with columns time_s, speed_mph", found=str(exc)) from exc
-    for col in ("time_s", "speed_mph"):
-        if col not in df.columns:
-            raise InputError(path, "columns time_s, speed_mph", column=col, found=list(df.columns))
-    t = pd.to_numeric(df["time_s"], errors="coerce").to_numpy(float)
-    v = pd.to_numeric(df["speed_mph"], errors="coerce").to_numpy(float)
+    cols, lines = _read_csv_columns(path, ("time_s", "speed_mph"))
+    t, v = (_numbers(cols[c]) for c in ("time_s", "speed_mph"))
     for col, arr in (("time_s", t), ("speed_mph", v)):
         bad = np.flatnonzero(~np.isfinite(arr))
         if bad.size:
-            raise InputError(path, "a number", column=col, line=int(bad[0]) + 2, found=df[col].iloc[bad[0]])
+            raise InputError(path, "a number", column=col, line=lines[bad[0]], found=cols[col][bad[0]])
     if t.size < 2 or t[0] != 0:
         raise InputError(path, "at least two rows starting at time_s 0", column="time_s", line=2, found=t[:1].tolist())
     dt = np.diff(t)
     step = float(dt[0])
     bad = np.flatnonzero(np.abs(dt - step) > 1e-6 * max(step, 1.0))
     if step <= 0 or bad.size:
-        line = int(bad[0]) + 3 if bad.size else 3
+        line = lines[int(bad[0]) + 1] if bad.size else lines[1]
         raise InputError(path, f"uniformly spaced time_s (step {step} s)", column="time_s", line=line)
     neg = np.flatnonzero(v < 0)
     if neg.size:
-        raise InputError(path, "speed_mph >= 0", column="speed_mph", line=int(neg[0]) + 2, found=float(v[neg[0]]))
+        raise InputError(path, "speed_mph >= 0", column="speed_mph", line=lines[neg[0]], found=float(v[neg[0]]))
     return step, _f(v * MPH_TO_MPS)
 
 

@@ -22,7 +22,7 @@ from simulate.errors import InputError, SimulationError
 from simulate.files import atomic_path
 from simulate.params import SimulationParameters
 from simulate import audit, core
-from simulate.inputs import DerivedInputs, Model, VehicleSetup, read_cycle
+from simulate.inputs import DerivedInputs, Model, VehicleSetup, cycle_path, read_cycle
 
 LITRES_PER_GALLON = 3.785411784
 METRES_PER_MILE = 1609.344
@@ -291,13 +291,6 @@ def read_measured(path: str | Path) -> pd.DataFrame | None:
         if col not in df.columns:
             raise InputError(path, f"columns {', '.join(need)}", column=col)
     return df
-
-
-def cycle_path(setup: VehicleSetup, cycle: str, cycles_dir: str | Path) -> Path:
-    """Schedule file of a cycle: the kit's own, or ``<cycles_dir>/<cycle>.csv``."""
-    if cycle in setup.cycle_files:
-        return Path(setup.cycle_files[cycle])
-    return Path(cycles_dir) / f"{cycle}.csv"
 
 
 def simulate_vehicle(derived: DerivedInputs, setup: VehicleSetup, params: SimulationParameters,

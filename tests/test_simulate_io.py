@@ -133,6 +133,50 @@ def test_bad_schedules_name_the_line(tmp_path, text, line):
     assert err.value.line == line
 
 
+@pytest.mark.parametrize("text, expected", [
+    ("", "an empty file"),
+    ("time_s\n0\n1\n", "columns time_s, speed_mph"),
+    ("time_s,speed_mph\n0,0\n1,2,3\n", "2 fields a row"),
+    ("time_s,speed_mph\n0,0\n1,\n", "a number"),
+    ("time_s,speed_mph\n0,0\n1,1_000\n", "a number"),
+])
+def test_bad_schedule_files_say_what_was_expected(tmp_path, text, expected):
+    f = tmp_path / "c.csv"
+    f.write_text(text)
+    with pytest.raises(InputError, match=expected):
+        inputs.read_cycle(f)
+
+
+def test_schedule_lines_are_counted_in_the_file():
+    """Blank lines are skipped but counted: the bad value below is on line 5 of the file; a BOM is not a header."""
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / "c.csv"
+        f.write_bytes("\ufefftime_s,speed_mph\n0,0\n\n1,1\n2,x\n".encode("utf-8"))
+        with pytest.raises(InputError) as err:
+            inputs.read_cycle(f)
+    assert err.value.line == 5
+
+
+@given(st.lists(st.floats(0.0, 200.0), min_size=2, max_size=30))
+@settings(max_examples=100, deadline=None)
+def test_schedule_values_are_the_written_numbers(speeds_mph):
+    """Each speed written with repr (the shortest text that rounds back to it) reads back as that float,
+    converted by the one constant MPH_TO_MPS: the reader adds no rounding of its own."""
+    import tempfile
+    from pathlib import Path
+
+    text = "time_s,speed_mph\n" + "".join(f"{i},{v!r}\n" for i, v in enumerate(speeds_mph))
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / "c.csv"
+        f.write_text(text, encoding="utf-8")
+        dt, v = inputs.read_cycle(f)
+    assert dt == 1.0
+    assert v.tobytes() == (np.asarray(speeds_mph) * inputs.MPH_TO_MPS).tobytes()
+
+
 def test_schedule_in_mps():
     dt, v = inputs.read_cycle(fx.CYCLES_MIRROR / "udds.csv")
     assert dt == 1.0 and v.size == 1370

@@ -6,7 +6,7 @@
 SIMULATE_CODE = ["simulate/__init__.py", "simulate/errors.py", "simulate/params.py", "simulate/scalars.py",
                  "simulate/inputs.py", "simulate/lookup.py", "simulate/stages.py", "simulate/core.py",
                  "simulate/shift.py", "simulate/results.py", "simulate/files.py", "simulate/audit.py", "simulate/audit_loop.py",
-                 "simulate/compiled.py", "simulate/performance.py",
+                 "simulate/compiled.py", "simulate/performance.py", "simulate/numba_startup.py",
                  "workflow/scripts/simulate_vehicle.py"]
 
 
@@ -15,7 +15,7 @@ SIMULATE_CODE = ["simulate/__init__.py", "simulate/errors.py", "simulate/params.
 # which take its stamp as an input, load the cache rather than compile (docs/architecture.md)
 JIT_CODE = ["simulate/core.py", "simulate/stages.py", "simulate/audit_loop.py", "simulate/shift.py", "simulate/lookup.py",
             "simulate/scalars.py", "simulate/params.py", "simulate/inputs.py", "simulate/errors.py",
-            "simulate/files.py", "simulate/compiled.py"]
+            "simulate/files.py", "simulate/compiled.py", "simulate/numba_startup.py"]
 COMPILED = "build/simulator_compiled.json"
 
 
