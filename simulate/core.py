@@ -63,7 +63,7 @@ from numba import njit
 from simulate import audit_loop as al
 from simulate import stages as st
 from simulate.params import STEP_S_RANGE
-from simulate.lookup import at, at2, bilinear, bilinear3, interp1_row, locate, slope
+from simulate.lookup import at, at2, at3, locate_near, locate_row_near, slope
 from simulate.shift import choose_gear, initial_gear
 from simulate.stages import ACC_NAMES, N_ACC, RPM_PER_RADPS  # noqa: F401  (re-exported: results, sweep)
 
@@ -268,6 +268,10 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     flare_t0, p_filt, lu_sign, tr_prev, eff_prev, ph = -1e30, p.accessory_load_W, 1.0, 1.0, 0.95, 0
     tgt1 = drv1 = target_mps(sched, sched_dt, 0.0)  # the view's ends are the schedule's
     r_n, r_t, r_fuel, r_tmax, r_tmot = ref
+    # each table axis's cell at the last lookup: the walk from it (lookup.locate_near) gives the
+    # bisection's answer in a comparison or two, the operating points moving little per step
+    ie = jt = ic = i_lp = i_pp = j_pe = i_sp = j_sn = j_pn = i_en = j_et = 0
+    f_pp = 0.0
     for k in range(n_steps):
         t = k * dt
         while ph < n_ph - 1 and t >= phase_bounds_s[ph + 1] - 1e-9:
@@ -301,7 +305,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         lu_pedal_ok = st.lockup_pedal_allows(p, p_dem / p.rated_power_W, lu_pedal_ok)
         # ---- engine
         n_e = w_e * RPM_PER_RADPS
-        ie, fe = locate(e_n, e_n.shape[0], n_e)
+        ie, fe = locate_near(e_n, e_n.shape[0], n_e, ie)
         t_max = at(e_tmax, ie, fe)
         t_mot = at(e_tmot, ie, fe)
         t_acc = p.accessory_load_W / max(w_e, 1.0)
@@ -313,7 +317,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         t_air = st.air_path_torque_Nm(p, t_cmd, t_air, n_e, dt)
         t_e, gov_i = st.engine_torque_Nm(p, dfco, t_air, t_gov, gov_i, e_g, t_max, t_mot, dt)
         sat = t_e >= t_max - 1e-9
-        jt, ft = locate(e_t, e_t.shape[0], t_e)
+        jt, ft = locate_near(e_t, e_t.shape[0], t_e, jt)
         f_map = 0.0 if dfco else at2(e_fuel, ie, fe, jt, ft)
         f_map = 0.0 if f_map < 0.0 else f_map
         t_fuel = t_e  # the torque the map's fuel is read at (the upshift cut retards spark, not fuel)
@@ -322,13 +326,22 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         # ---- line pressure and the oil pump, driven by the converter's impeller (engine speed)
         f_b = st.brake_force_N(brakes_on, wot, hold, u, f_drive_prev)
         at_stop = v <= 0.0 and f_b > 0.0
-        lp = 0.0 if neutral else p.line_pressure_at_stop_bar if at_stop else interp1_row(lp_t, lp_p, lp_len, gear, t_e)
-        t_pump = 0.0 if neutral else st.pump_loss_Nm(bilinear(pu_p, pu_n, pu, lp, n_e))
+        lp = t_pump = 0.0
+        if not neutral:
+            if at_stop:
+                lp = p.line_pressure_at_stop_bar
+            else:
+                i_lp, f_lp = locate_row_near(lp_t, gear, int(lp_len[gear]), t_e, i_lp)
+                lp = lp_p[gear, i_lp] + f_lp * (lp_p[gear, i_lp + 1] - lp_p[gear, i_lp])
+            # the pump table's pressure cell serves its second read, at the gearbox input speed, too
+            i_pp, f_pp = locate_near(pu_p, pu_p.shape[0], lp, i_pp)
+            j_pe, f_pe = locate_near(pu_n, pu_n.shape[0], n_e, j_pe)
+            t_pump = st.pump_loss_Nm(at2(pu, i_pp, f_pp, j_pe, f_pe))
         pump_prev = t_pump
         t_load = t_acc + t_pump
         # ---- converter and lockup clutch
         sr = w_t0 / w_e
-        ic, fc = locate(c_sr, c_sr.shape[0], sr)
+        ic, fc = locate_near(c_sr, c_sr.shape[0], sr, ic)
         kf = at(c_k, ic, fc)
         trq = at(c_tr, ic, fc)
         t_imp, k_w = st.converter_torque(sr, kf, slope(c_sr, c_k, ic, sr), w_e, n_e)
@@ -347,9 +360,14 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
             else:
                 t_in = t_tb + t_cl
             n_in = w_in0 * RPM_PER_RADPS
-            t_spin = st.gear_spin_loss_Nm(bilinear3(sp_p, sp_n, sp, gear, lp, n_in), bilinear(pu_p, pu_n, pu, lp, n_in))
+            i_sp, f_sp = locate_near(sp_p, sp_p.shape[0], lp, i_sp)
+            j_sn, f_sn = locate_near(sp_n, sp_n.shape[0], n_in, j_sn)
+            j_pn, f_pn = locate_near(pu_n, pu_n.shape[0], n_in, j_pn)
+            t_spin = st.gear_spin_loss_Nm(at3(sp, gear, i_sp, f_sp, j_sn, f_sn), at2(pu, i_pp, f_pp, j_pn, f_pn))
             t_g = t_in - t_spin
-            t_out, eff_prev = st.gear_output_Nm(t_g, bilinear3(ef_n, ef_t, ef, gear, n_in, abs(t_g)), G)
+            i_en, f_en = locate_near(ef_n, ef_n.shape[0], n_in, i_en)
+            j_et, f_et = locate_near(ef_t, ef_t.shape[0], abs(t_g), j_et)
+            t_out, eff_prev = st.gear_output_Nm(t_g, at3(ef, gear, i_en, f_en, j_et, f_et), G)
             spin_prev = t_spin
         # ---- vehicle
         f_out = t_out / r

@@ -1,8 +1,11 @@
 """Hand-written table lookups for the numba core: plain floats in, plain floats out.
 
 Grids are strictly increasing 1-D arrays (regular or not); a query outside a
-grid is held at the end value (no extrapolation). Each lookup costs a guessed
-index (exact on a regular grid) and a short walk per axis and a few multiplications, and allocates nothing.
+grid is held at the end value (no extrapolation). A lookup allocates nothing:
+:func:`locate` finds the cell by bisection; :func:`locate_near` and
+:func:`locate_row_near` walk to it from a cell the caller remembers (the step
+loop's operating points move a cell or less a step, so the walk is a
+comparison or two) and return exactly what :func:`locate` returns.
 """
 
 from __future__ import annotations
@@ -34,6 +37,48 @@ def locate(grid, n, x):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def locate_near(grid, n, x, i):
+    """:func:`locate`, the cell walked to from cell ``i >= 0`` (the caller's last answer for this grid).
+
+    Notes
+    -----
+    Returns the same ``(i, f)`` as :func:`locate` for every ``x``: the ends are the
+    same two tests, and inside the grid the walk stops at the largest ``i`` with
+    ``grid[i] <= x``, the cell bisection converges to (``x`` equal to a node gives
+    that node's cell with ``f = 0``). A NaN ``x`` walks down to cell 0, as bisection
+    ends there.
+    """
+    if x <= grid[0]:
+        return 0, 0.0
+    if x >= grid[n - 1]:
+        return n - 2, 1.0
+    if i > n - 2:
+        i = n - 2
+    while i > 0 and not grid[i] <= x:
+        i -= 1
+    # grid[n - 1] > x here: the walk up stops at n - 2 at the latest
+    while grid[i + 1] <= x:
+        i += 1
+    return i, (x - grid[i]) / (grid[i + 1] - grid[i])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def locate_row_near(grid2, row, n, x, i):
+    """:func:`locate_near` on row ``row`` of padded grids ``grid2`` (valid length ``n``), without a row view."""
+    if x <= grid2[row, 0]:
+        return 0, 0.0
+    if x >= grid2[row, n - 1]:
+        return n - 2, 1.0
+    if i > n - 2:
+        i = n - 2
+    while i > 0 and not grid2[row, i] <= x:
+        i -= 1
+    while grid2[row, i + 1] <= x:
+        i += 1
+    return i, (x - grid2[row, i]) / (grid2[row, i + 1] - grid2[row, i])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def at(values, i, f):
     """Value of a 1-D table at a located point: ``values[i] + f (values[i+1] − values[i])``."""
     return values[i] + f * (values[i + 1] - values[i])
@@ -44,6 +89,14 @@ def at2(z, i, fx, j, fy):
     """Value of a 2-D table at located points ``(i, fx)``, ``(j, fy)`` (bilinear)."""
     z0 = z[i, j] + fy * (z[i, j + 1] - z[i, j])
     z1 = z[i + 1, j] + fy * (z[i + 1, j + 1] - z[i + 1, j])
+    return z0 + fx * (z1 - z0)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def at3(z, k, i, fx, j, fy):
+    """Value of the slice ``z[k]`` of a 3-D table at located points (as :func:`bilinear3`)."""
+    z0 = z[k, i, j] + fy * (z[k, i, j + 1] - z[k, i, j])
+    z1 = z[k, i + 1, j] + fy * (z[k, i + 1, j + 1] - z[k, i + 1, j])
     return z0 + fx * (z1 - z0)
 
 
