@@ -25,6 +25,8 @@ The sums are per loop segment; :func:`simulate.audit.check_table` turns them int
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
@@ -96,6 +98,20 @@ C_SAMPLED, C_FIRST, C_LAST, C_STEPS = C_HELD + 1, C_HELD + 2, C_HELD + 3, C_HELD
 #: what the checks carry from step to step: the previous step's end speeds (vehicle [m/s],
 #: engine, turbine [rad/s]) and the cells of engine.nc's speed and torque grids last read
 N_PREV = 5
+#: the run scalars the checks read (fields of ``simulate.scalars.Scalars``, same names): the call
+#: passes these eleven, not the whole scalar tuple, every step
+AuditScalars = namedtuple("AuditScalars", (
+    "mass_kg", "rolling_radius_m", "road_load_A_N", "road_load_B_N_per_mps", "road_load_C_N_per_mps2",
+    "engine_inertia_kgm2", "impeller_inertia_kgm2", "turbine_inertia_kgm2", "step_s",
+    "shift_max_engine_speed_rpm", "fuel_lhv_J_per_g"))
+
+
+@njit(cache=True, error_model="numpy")
+def audit_scalars(p):
+    """The :data:`AuditScalars` of the run scalars ``p``."""
+    return AuditScalars(p.mass_kg, p.rolling_radius_m, p.road_load_A_N, p.road_load_B_N_per_mps,
+                        p.road_load_C_N_per_mps2, p.engine_inertia_kgm2, p.impeller_inertia_kgm2,
+                        p.turbine_inertia_kgm2, p.step_s, p.shift_max_engine_speed_rpm, p.fuel_lhv_J_per_g)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -240,8 +256,7 @@ def invariants(chk, ph, p, ref_n, i_n, ref_tmax, ref_tmot, in_gear, shifting, v,
 
 
 @njit(cache=True, error_model="numpy")  # a call, not inlined: a third off the compile, no measurable cost a step
-def check_step(chk, prev, ph, p, ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot, in_gear, shifting, v, v1, w_e, w_e1,
-               w_t, w_t1, ratio, torques_Nm,
+def check_step(chk, prev, ph, p, ref, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio, torques_Nm,
                road_A_N, brake_N, efficiency, stiffness_Nm_s, fuel_torque_Nm, fuel_map_g_per_s, cut, dt):
     """Add one step's checks to segment ``ph`` of ``chk`` and remember its end speeds in ``prev``.
 
@@ -249,9 +264,11 @@ def check_step(chk, prev, ph, p, ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot, in_
     ----------
     chk, prev : ndarray
         Per-segment sums (``CHK_NAMES``) and the previous step's end speeds (:func:`new_state`).
-    ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot : ndarray
-        ``engine.nc`` as the audit read it: speed [rpm] and torque [Nm] grids, fuel
-        (speed, torque) [g/s], max-torque and motoring curves [Nm].
+    p : AuditScalars
+        The run scalars the checks read (:func:`audit_scalars`).
+    ref : tuple of ndarray
+        ``engine.nc`` as the audit read it, ``(ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot)``: speed
+        [rpm] and torque [Nm] grids, fuel (speed, torque) [g/s], max-torque and motoring curves [Nm].
     v, v1, w_e, w_e1, w_t, w_t1 : float
         Vehicle [m/s], engine and turbine [rad/s] speeds at the start (after a shift's
         engagement) and end of the step.
@@ -268,6 +285,7 @@ def check_step(chk, prev, ph, p, ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot, in_
     A real call, not inlined: the loop's own arithmetic stays free of the checks'
     register pressure, and the call costs less than the record of every step it replaces.
     """
+    ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot = ref
     jump_J, jump_mag = recompute(chk, ph, prev, p, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio,
                                  torques_Nm, road_A_N, brake_N, dt)
     n_e = w_e * RPM_PER_RADPS

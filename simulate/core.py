@@ -63,7 +63,7 @@ from numba import njit
 from simulate import audit_loop as al
 from simulate import stages as st
 from simulate.params import STEP_S_RANGE
-from simulate.lookup import at, at2, at3, locate_near, locate_row_near, slope
+from simulate.lookup import at, at2, at3, interp1_row_near, locate_near, slope
 from simulate.shift import choose_gear, initial_gear
 from simulate.stages import ACC_NAMES, N_ACC, RPM_PER_RADPS  # noqa: F401  (re-exported: results, sweep)
 
@@ -267,11 +267,8 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     pedal_off = cut_time = tip_mass = a_f = f_drive_prev = lu_frac = lu_ref = a_prev = spin_prev = pump_prev = 0.0
     flare_t0, p_filt, lu_sign, tr_prev, eff_prev, ph = -1e30, p.accessory_load_W, 1.0, 1.0, 0.95, 0
     tgt1 = drv1 = target_mps(sched, sched_dt, 0.0)  # the view's ends are the schedule's
-    r_n, r_t, r_fuel, r_tmax, r_tmot = ref
-    # each table axis's cell at the last lookup: the walk from it (lookup.locate_near) gives the
-    # bisection's answer in a comparison or two, the operating points moving little per step
-    ie = jt = ic = i_lp = i_pp = j_pe = i_sp = j_sn = j_pn = i_en = j_et = 0
-    f_pp = 0.0
+    p_audit = al.audit_scalars(p)
+    ie = jt = ic = i_lp = i_pp = j_pe = i_sp = j_sn = j_pn = i_en = j_et = 0  # each axis's last cell, walked from
     for k in range(n_steps):
         t = k * dt
         while ph < n_ph - 1 and t >= phase_bounds_s[ph + 1] - 1e-9:
@@ -306,8 +303,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         # ---- engine
         n_e = w_e * RPM_PER_RADPS
         ie, fe = locate_near(e_n, e_n.shape[0], n_e, ie)
-        t_max = at(e_tmax, ie, fe)
-        t_mot = at(e_tmot, ie, fe)
+        t_max, t_mot = at(e_tmax, ie, fe), at(e_tmot, ie, fe)
         t_acc = p.accessory_load_W / max(w_e, 1.0)
         t_cmd = st.engine_command_Nm(wot, u, t_max, r, G, eff_prev, spin_prev, tr_prev, t_acc + pump_prev)
         n_tgt = st.idle_target_rpm(p, t, flare_t0)
@@ -326,24 +322,17 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         # ---- line pressure and the oil pump, driven by the converter's impeller (engine speed)
         f_b = st.brake_force_N(brakes_on, wot, hold, u, f_drive_prev)
         at_stop = v <= 0.0 and f_b > 0.0
-        lp = t_pump = 0.0
-        if not neutral:
-            if at_stop:
-                lp = p.line_pressure_at_stop_bar
-            else:
-                i_lp, f_lp = locate_row_near(lp_t, gear, int(lp_len[gear]), t_e, i_lp)
-                lp = lp_p[gear, i_lp] + f_lp * (lp_p[gear, i_lp + 1] - lp_p[gear, i_lp])
-            # the pump table's pressure cell serves its second read, at the gearbox input speed, too
-            i_pp, f_pp = locate_near(pu_p, pu_p.shape[0], lp, i_pp)
-            j_pe, f_pe = locate_near(pu_n, pu_n.shape[0], n_e, j_pe)
-            t_pump = st.pump_loss_Nm(at2(pu, i_pp, f_pp, j_pe, f_pe))
+        lp_tab, i_lp = interp1_row_near(lp_t, lp_p, lp_len, gear, t_e, i_lp)
+        lp = 0.0 if neutral else p.line_pressure_at_stop_bar if at_stop else lp_tab
+        i_pp, f_pp = locate_near(pu_p, pu_p.shape[0], lp, i_pp)
+        j_pe, f_pe = locate_near(pu_n, pu_n.shape[0], n_e, j_pe)
+        t_pump = 0.0 if neutral else st.pump_loss_Nm(at2(pu, i_pp, f_pp, j_pe, f_pe))
         pump_prev = t_pump
         t_load = t_acc + t_pump
         # ---- converter and lockup clutch
         sr = w_t0 / w_e
         ic, fc = locate_near(c_sr, c_sr.shape[0], sr, ic)
-        kf = at(c_k, ic, fc)
-        trq = at(c_tr, ic, fc)
+        kf, trq = at(c_k, ic, fc), at(c_tr, ic, fc)
         t_imp, k_w = st.converter_torque(sr, kf, slope(c_sr, c_k, ic, sr), w_e, n_e)
         locked, t_cl, held, w_des, lu_frac, lu_ref, lu_sign = st.lockup_clutch(
             p, neutral, gear, v, shifting, tied, lu_pedal_ok, w_e, w_t0, t_e, t_load, t_imp, k_w, G, a_prev, lu_frac,
@@ -362,7 +351,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
             n_in = w_in0 * RPM_PER_RADPS
             i_sp, f_sp = locate_near(sp_p, sp_p.shape[0], lp, i_sp)
             j_sn, f_sn = locate_near(sp_n, sp_n.shape[0], n_in, j_sn)
-            j_pn, f_pn = locate_near(pu_n, pu_n.shape[0], n_in, j_pn)
+            j_pn, f_pn = locate_near(pu_n, pu_n.shape[0], n_in, j_pn)  # at the pump's pressure cell found above
             t_spin = st.gear_spin_loss_Nm(at3(sp, gear, i_sp, f_sp, j_sn, f_sn), at2(pu, i_pp, f_pp, j_pn, f_pn))
             t_g = t_in - t_spin
             i_en, f_en = locate_near(ef_n, ef_n.shape[0], n_in, i_en)
@@ -377,8 +366,8 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         f_tot, vm = st.audit_step(acc, ph, p, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques,
                                   (f_a, f_bb, f_cc, f_b), (f_map, f_accel, f_tip), tgt1, dfco, locked, dt)
         if audited:
-            al.check_step(chk, prev, ph, p, r_n, r_t, r_fuel, r_tmax, r_tmot, not neutral, shifting, v, v1, w_e,
-                          w_e1, w_t0, w_t1, G, torques, f_a, f_b, eff_prev, k_w, t_fuel, f_map, dfco, dt)
+            al.check_step(chk, prev, ph, p_audit, ref, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G,
+                          torques, f_a, f_b, eff_prev, k_w, t_fuel, f_map, dfco, dt)
         cum_fuel += f_tot * dt
         dist += vm * dt
         if k % every == 0:

@@ -147,3 +147,11 @@ def slope(grid, values, i, x):
     if x > grid[0] and x < grid[grid.shape[0] - 1]:
         return (values[i + 1] - values[i]) / (grid[i + 1] - grid[i])
     return 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def interp1_row_near(grid2, values2, lens, row, x, i):
+    """:func:`interp1_row`, the cell walked to from cell ``i``; returns ``(value, cell)``."""
+    i, f = locate_row_near(grid2, row, int(lens[row]), x, i)
+    return values2[row, i] + f * (values2[row, i + 1] - values2[row, i]), i
+

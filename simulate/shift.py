@@ -24,7 +24,7 @@ import math
 
 from numba import njit
 
-from simulate.lookup import bilinear, interp1, interp1_row
+from simulate.lookup import at, at2, interp1, interp1_row, locate
 from simulate.params import SHIFT_STRATEGIES
 
 RPM_PER_RADPS = 30.0 / math.pi
@@ -151,7 +151,8 @@ def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p
         n = gear_engine_speed_rpm(ratio, p, j, speed_mps)
         w = n / RPM_PER_RADPS
         tq = engine_power_W / w if w > 0.0 else (0.0 if engine_power_W <= 0.0 else math.inf)
-        t_max = interp1(e_n, e_tmax, n)
+        i_n, f_n = locate(e_n, e_n.shape[0], n)  # serves the max-torque curve and the fuel map
+        t_max = at(e_tmax, i_n, f_n)
         if j == gear:
             cur_able = tq <= t_max
             cur_reserve = tq <= (1.0 - base) * t_max
@@ -163,7 +164,8 @@ def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p
             continue
         if tq > t_max:
             continue
-        f = bilinear(e_n, e_t, e_fuel, n, tq)
+        j_t, f_t = locate(e_t, e_t.shape[0], tq)
+        f = at2(e_fuel, i_n, f_n, j_t, f_t)
         if j == gear:
             cur_fuel = f
         if f < able_fuel:
