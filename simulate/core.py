@@ -254,9 +254,8 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     """
     p = m.scalars  # the model's arrays as locals: a named-tuple field read in the loop costs a refcount update
     e_n, e_t, e_fuel, e_tmax, e_tmot, ratio = m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.e_tmot, m.ratio
-    c_sr, c_k, c_tr = m.c_sr, m.c_k, m.c_tr
     ef_n, ef_t, ef, sp_p, sp_n, sp, pu_p, pu_n, pu = m.ef_n, m.ef_t, m.ef, m.sp_p, m.sp_n, m.sp, m.pu_p, m.pu_n, m.pu
-    lp_t, lp_p, lp_len = m.lp_t, m.lp_p, m.lp_len
+    c_sr, c_k, c_tr, lp_t, lp_p, lp_len = m.c_sr, m.c_k, m.c_tr, m.lp_t, m.lp_p, m.lp_len
     dt, r = p.step_s, p.rolling_radius_m
     n_steps, n_ph, every, acc, trace = allocate(dt, phase_bounds_s, opts)
     brakes_on, neutral, wot_start = opts[O_BRAKES] > 0.5, opts[O_NEUTRAL] > 0.5, opts[O_WOT]
@@ -267,7 +266,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     pedal_off = cut_time = tip_mass = a_f = f_drive_prev = lu_frac = lu_ref = a_prev = spin_prev = pump_prev = 0.0
     flare_t0, p_filt, lu_sign, tr_prev, eff_prev, ph = -1e30, p.accessory_load_W, 1.0, 1.0, 0.95, 0
     tgt1 = drv1 = target_mps(sched, sched_dt, 0.0)  # the view's ends are the schedule's
-    p_audit = al.audit_scalars(p)
+    p_audit, block, n_block = al.audit_scalars(p), al.new_block(audited), 0
     ie = jt = ic = i_lp = i_pp = j_pe = i_sp = j_sn = j_pn = i_en = j_et = 0  # each axis's last cell, walked from
     for k in range(n_steps):
         t = k * dt
@@ -297,8 +296,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
                 acc[ph, st.A_UP if new > gear else st.A_DOWN] += 1.0
                 w_t, gear, G, shifting, tied, time_in_gear = w_t0, new, ratio[new], True, False, 0.0
                 shift_left, shift_sign = st.shift_start(p, w_t, v, G)
-        # the kick-down flag (pedal from power, with hysteresis): opens the lockup clutch, and an
-        # upshift under it gets the engine torque reduction
+        # the kick-down flag (pedal from power, hysteresis) opens the lockup clutch; an upshift under it cuts torque
         lu_pedal_ok = st.lockup_pedal_allows(p, p_dem / p.rated_power_W, lu_pedal_ok)
         # ---- engine
         n_e = w_e * RPM_PER_RADPS
@@ -327,27 +325,22 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         i_pp, f_pp = locate_near(pu_p, pu_p.shape[0], lp, i_pp)
         j_pe, f_pe = locate_near(pu_n, pu_n.shape[0], n_e, j_pe)
         t_pump = 0.0 if neutral else st.pump_loss_Nm(at2(pu, i_pp, f_pp, j_pe, f_pe))
-        pump_prev = t_pump
-        t_load = t_acc + t_pump
+        pump_prev, t_load = t_pump, t_acc + t_pump
         # ---- converter and lockup clutch
         sr = w_t0 / w_e
         ic, fc = locate_near(c_sr, c_sr.shape[0], sr, ic)
         kf, trq = at(c_k, ic, fc), at(c_tr, ic, fc)
         t_imp, k_w = st.converter_torque(sr, kf, slope(c_sr, c_k, ic, sr), w_e, n_e)
-        locked, t_cl, held, w_des, lu_frac, lu_ref, lu_sign = st.lockup_clutch(
-            p, neutral, gear, v, shifting, tied, lu_pedal_ok, w_e, w_t0, t_e, t_load, t_imp, k_w, G, a_prev, lu_frac,
-            lu_ref, lu_sign, dt)
+        locked, t_cl, held, w_des, lu_frac, lu_ref, lu_sign = st.lockup_clutch(p, neutral, gear, v, shifting, tied,
+            lu_pedal_ok, w_e, w_t0, t_e, t_load, t_imp, k_w, G, a_prev, lu_frac, lu_ref, lu_sign, dt)
         w_e1 = st.engine_speed_step(p, held, w_des, w_e, t_e, t_load, t_imp, t_cl, k_w, dt)
         t_imp, t_tb, tr_prev = st.converter_turbine_torque(sr, trq, t_imp, k_w, w_e1, w_e)
         # ---- gearbox (and the oncoming clutch of a shift)
         t_c = t_in = t_spin = t_out = w_in0 = 0.0
         if not neutral:
             w_in0 = G * v / r
-            if shifting:
-                t_c = st.shift_clutch_torque_Nm(p, w_t, w_in0, t_tb, t_cl, shift_left, dt)
-                t_in = t_c
-            else:
-                t_in = t_tb + t_cl
+            t_c = st.shift_clutch_torque_Nm(p, w_t, w_in0, t_tb, t_cl, shift_left, dt) if shifting else 0.0
+            t_in = t_c if shifting else t_tb + t_cl
             n_in = w_in0 * RPM_PER_RADPS
             i_sp, f_sp = locate_near(sp_p, sp_p.shape[0], lp, i_sp)
             j_sn, f_sn = locate_near(sp_n, sp_n.shape[0], n_in, j_sn)
@@ -365,11 +358,13 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         torques = (t_e, t_acc, t_imp, t_tb, t_cl, t_c, t_in, t_spin, t_pump, t_out)
         f_tot, vm = st.audit_step(acc, ph, p, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques,
                                   (f_a, f_bb, f_cc, f_b), (f_map, f_accel, f_tip), tgt1, dfco, locked, dt)
-        if audited:
-            al.check_step(chk, prev, ph, p_audit, ref, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G,
-                          torques, f_a, f_b, eff_prev, k_w, t_fuel, f_map, dfco, dt)
-        cum_fuel += f_tot * dt
-        dist += vm * dt
+        if audited:  # queued, and checked a block of steps at a time
+            al.queue_step(block, n_block, ph, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques, f_a,
+                          f_b, eff_prev, k_w, t_fuel, f_map, dfco)
+            n_block += 1
+            if n_block == al.BLOCK_STEPS:
+                n_block = al.check_block(chk, prev, p_audit, ref, block, n_block, dt)
+        cum_fuel, dist = cum_fuel + f_tot * dt, dist + vm * dt
         if k % every == 0:
             record(trace, k // every, t, tgt0, v, n_e, w_t0, w_e, gear, t_e, t_tb, t_out, locked, f_map, f_tot,
                    cum_fuel - f_tot * dt, t_cmd, t_max, f_b, lp, dist - vm * dt, dfco, p_dem)
@@ -378,12 +373,10 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         a_f = st.accel_filter_mps2(p, a_f, a_prev, dt)
         if v >= p.flare_trigger_speed_mps and v1 < p.flare_trigger_speed_mps:
             flare_t0 = t + dt
-        f_drive_prev, w_e_prev = f_out, w_e
-        v, w_e, w_t = v1, w_e1, w_t1
-        if shifting:
-            shift_left -= dt
-        # counted from the shift decision, on the controller's own clock
-        time_in_gear += dt
+        f_drive_prev, w_e_prev, v, w_e, w_t = f_out, w_e, v1, w_e1, w_t1
+        shift_left -= dt if shifting else 0.0
+        time_in_gear += dt  # counted from the shift decision, on the controller's own clock
+    al.check_block(chk, prev, p_audit, ref, block, n_block, dt)  # the last steps queued
     return acc, trace
 
 
