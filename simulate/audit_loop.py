@@ -1,9 +1,8 @@
 """The audit's per-step checks, run inside the step loop on what the step applied.
 
-:func:`check_step` runs once a step of :func:`simulate.core.loop` (queued by
-:func:`queue_step` once the ledger, :func:`simulate.stages.audit_step`, has booked the
-step, and run a block of steps at a time by :func:`check_block`), with the states at
-the step's two ends and the torques and forces the step applied. It adds to its own
+:func:`check_step` is called by :func:`simulate.core.run` once a step, after the
+ledger (:func:`simulate.stages.audit_step`) has booked it, with the states at the
+step's two ends and the torques and forces the step applied. It adds to its own
 per-phase sums (``CHK_NAMES``), never reading the ledger:
 
 * every sink recomputed from the states: the torque held over the step times
@@ -256,58 +255,7 @@ def invariants(chk, ph, p, ref_n, i_n, ref_tmax, ref_tmot, in_gear, shifting, v,
     _count(chk, ph, 11, p_t - p_i > tol * (abs(p_i) + abs(p_t)) + 1e-9, p_t - p_i, 4)
 
 
-#: one step as the loop queues it for the checks, a row of a block (booleans as 1.0 / 0.0): the
-#: arguments of :func:`check_step` after ``p`` and ``ref``, ``dt`` apart
-STEP_NAMES = ("segment", "in_gear", "shifting", "speed_mps", "speed_end_mps", "engine_speed_radps",
-              "engine_speed_end_radps", "turbine_speed_radps", "turbine_speed_end_radps", "overall_ratio",
-              "engine_torque_Nm", "accessory_torque_Nm", "impeller_torque_Nm", "turbine_torque_Nm",
-              "lockup_clutch_torque_Nm", "shift_clutch_torque_Nm", "gear_input_torque_Nm", "spin_torque_Nm",
-              "pump_torque_Nm", "trans_output_torque_Nm", "road_load_A_N", "brake_force_N", "gear_efficiency",
-              "impeller_stiffness_Nm_s", "fuel_torque_Nm", "fuel_map_g_per_s", "fuel_cut")
-N_STEP = len(STEP_NAMES)
-#: steps queued before the checks run on them (:func:`check_block`): a call per step would cost
-#: the loop as much as the checks themselves (every live float saved and restored around it)
-BLOCK_STEPS = 256
-
-
-@njit(cache=True, error_model="numpy")
-def new_block(audited):
-    """An empty block of queued steps, ``(BLOCK_STEPS, N_STEP)`` (one row when not ``audited``)."""
-    return np.empty((BLOCK_STEPS if audited else 1, N_STEP))
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def queue_step(block, n, ph, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio, torques_Nm, road_A_N, brake_N,
-               efficiency, stiffness_Nm_s, fuel_torque_Nm, fuel_map_g_per_s, cut):
-    """Write one step (the arguments of :func:`check_step` after ``p`` and ``ref``) as row ``n`` of ``block``.
-
-    Without a branch (the block's fullness is tested by the caller): an inlined body with one
-    keeps numba's reference-count updates of the arrays it takes, atomic operations every step
-    that cost, measured, more than the checks themselves.
-    """
-    t_e, t_acc, t_imp, t_tb, t_cl, t_c, t_in, t_spin, t_pump, t_out = torques_Nm
-    block[n, 0], block[n, 1], block[n, 2] = ph, 1.0 * in_gear, 1.0 * shifting
-    block[n, 3], block[n, 4], block[n, 5], block[n, 6], block[n, 7], block[n, 8] = v, v1, w_e, w_e1, w_t, w_t1
-    block[n, 9], block[n, 10], block[n, 11], block[n, 12], block[n, 13] = ratio, t_e, t_acc, t_imp, t_tb
-    block[n, 14], block[n, 15], block[n, 16], block[n, 17], block[n, 18] = t_cl, t_c, t_in, t_spin, t_pump
-    block[n, 19], block[n, 20], block[n, 21], block[n, 22] = t_out, road_A_N, brake_N, efficiency
-    block[n, 23], block[n, 24], block[n, 25], block[n, 26] = stiffness_Nm_s, fuel_torque_Nm, fuel_map_g_per_s, 1.0 * cut
-
-
-@njit(cache=True, error_model="numpy")  # a call, not inlined: a third off the loop's compile
-def check_block(chk, prev, p, ref, block, n, dt):
-    """:func:`check_step` on the first ``n`` queued steps of ``block``, in order (rows ``STEP_NAMES``); returns 0,
-    the steps left queued."""
-    for s in range(n):
-        check_step(chk, prev, int(block[s, 0]), p, ref, block[s, 1] > 0.5, block[s, 2] > 0.5, block[s, 3],
-                   block[s, 4], block[s, 5], block[s, 6], block[s, 7], block[s, 8], block[s, 9],
-                   (block[s, 10], block[s, 11], block[s, 12], block[s, 13], block[s, 14], block[s, 15], block[s, 16],
-                    block[s, 17], block[s, 18], block[s, 19]), block[s, 20], block[s, 21], block[s, 22], block[s, 23],
-                   block[s, 24], block[s, 25], block[s, 26] > 0.5, dt)
-    return 0
-
-
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")  # a call, not inlined: a third off the compile, no measurable cost a step
 def check_step(chk, prev, ph, p, ref, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio, torques_Nm,
                road_A_N, brake_N, efficiency, stiffness_Nm_s, fuel_torque_Nm, fuel_map_g_per_s, cut, dt):
     """Add one step's checks to segment ``ph`` of ``chk`` and remember its end speeds in ``prev``.
@@ -334,9 +282,8 @@ def check_step(chk, prev, ph, p, ref, in_gear, shifting, v, v1, w_e, w_e1, w_t, 
 
     Notes
     -----
-    The loop queues its steps (:func:`queue_step`) and runs this on each block of them
-    (:func:`check_block`, a real call): its own arithmetic stays free of the checks'
-    register pressure and pays one call a block, not one a step.
+    A real call, not inlined: the loop's own arithmetic stays free of the checks'
+    register pressure, and the call costs less than the record of every step it replaces.
     """
     ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot = ref
     jump_J, jump_mag = recompute(chk, ph, prev, p, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio,

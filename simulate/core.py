@@ -266,7 +266,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     pedal_off = cut_time = tip_mass = a_f = f_drive_prev = lu_frac = lu_ref = a_prev = spin_prev = pump_prev = 0.0
     flare_t0, p_filt, lu_sign, tr_prev, eff_prev, ph = -1e30, p.accessory_load_W, 1.0, 1.0, 0.95, 0
     tgt1 = drv1 = target_mps(sched, sched_dt, 0.0)  # the view's ends are the schedule's
-    p_audit, block, n_block = al.audit_scalars(p), al.new_block(audited), 0
+    p_audit = al.audit_scalars(p)
     ie = jt = ic = i_lp = i_pp = j_pe = i_sp = j_sn = j_pn = i_en = j_et = 0  # each axis's last cell, walked from
     for k in range(n_steps):
         t = k * dt
@@ -358,12 +358,9 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         torques = (t_e, t_acc, t_imp, t_tb, t_cl, t_c, t_in, t_spin, t_pump, t_out)
         f_tot, vm = st.audit_step(acc, ph, p, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques,
                                   (f_a, f_bb, f_cc, f_b), (f_map, f_accel, f_tip), tgt1, dfco, locked, dt)
-        if audited:  # queued, and checked a block of steps at a time
-            al.queue_step(block, n_block, ph, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques, f_a,
-                          f_b, eff_prev, k_w, t_fuel, f_map, dfco)
-            n_block += 1
-            if n_block == al.BLOCK_STEPS:
-                n_block = al.check_block(chk, prev, p_audit, ref, block, n_block, dt)
+        if audited:
+            al.check_step(chk, prev, ph, p_audit, ref, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G,
+                          torques, f_a, f_b, eff_prev, k_w, t_fuel, f_map, dfco, dt)
         cum_fuel, dist = cum_fuel + f_tot * dt, dist + vm * dt
         if k % every == 0:
             record(trace, k // every, t, tgt0, v, n_e, w_t0, w_e, gear, t_e, t_tb, t_out, locked, f_map, f_tot,
@@ -376,7 +373,6 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         f_drive_prev, w_e_prev, v, w_e, w_t = f_out, w_e, v1, w_e1, w_t1
         shift_left -= dt if shifting else 0.0
         time_in_gear += dt  # counted from the shift decision, on the controller's own clock
-    al.check_block(chk, prev, p_audit, ref, block, n_block, dt)  # the last steps queued
     return acc, trace
 
 
