@@ -256,8 +256,9 @@ def invariants(chk, ph, p, ref_n, i_n, ref_tmax, ref_tmot, in_gear, shifting, v,
 
 
 @njit(cache=True, error_model="numpy")  # a call, not inlined: a third off the compile, no measurable cost a step
-def check_step(chk, prev, ph, p, ref, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio, torques_Nm,
-               road_A_N, brake_N, efficiency, stiffness_Nm_s, fuel_torque_Nm, fuel_map_g_per_s, cut, dt):
+def check_step(chk, prev, ph, p, ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot, in_gear, shifting, v, v1, w_e, w_e1,
+               w_t, w_t1, ratio, torques_Nm, road_A_N, brake_N, efficiency, stiffness_Nm_s, fuel_torque_Nm,
+               fuel_map_g_per_s, cut, dt):
     """Add one step's checks to segment ``ph`` of ``chk`` and remember its end speeds in ``prev``.
 
     Parameters
@@ -266,9 +267,10 @@ def check_step(chk, prev, ph, p, ref, in_gear, shifting, v, v1, w_e, w_e1, w_t, 
         Per-segment sums (``CHK_NAMES``) and the previous step's end speeds (:func:`new_state`).
     p : AuditScalars
         The run scalars the checks read (:func:`audit_scalars`).
-    ref : tuple of ndarray
-        ``engine.nc`` as the audit read it, ``(ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot)``: speed
-        [rpm] and torque [Nm] grids, fuel (speed, torque) [g/s], max-torque and motoring curves [Nm].
+    ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot : ndarray
+        ``engine.nc`` as the audit read it: speed [rpm] and torque [Nm] grids, fuel
+        (speed, torque) [g/s], max-torque and motoring curves [Nm] (passed apart: unpacking a
+        tuple of arrays in the function costs a reference-count update of each, every step).
     v, v1, w_e, w_e1, w_t, w_t1 : float
         Vehicle [m/s], engine and turbine [rad/s] speeds at the start (after a shift's
         engagement) and end of the step.
@@ -285,7 +287,6 @@ def check_step(chk, prev, ph, p, ref, in_gear, shifting, v, v1, w_e, w_e1, w_t, 
     A real call, not inlined: the loop's own arithmetic stays free of the checks'
     register pressure, and the call costs less than the record of every step it replaces.
     """
-    ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot = ref
     jump_J, jump_mag = recompute(chk, ph, prev, p, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio,
                                  torques_Nm, road_A_N, brake_N, dt)
     n_e = w_e * RPM_PER_RADPS

@@ -266,7 +266,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     pedal_off = cut_time = tip_mass = a_f = f_drive_prev = lu_frac = lu_ref = a_prev = spin_prev = pump_prev = 0.0
     flare_t0, p_filt, lu_sign, tr_prev, eff_prev, ph = -1e30, p.accessory_load_W, 1.0, 1.0, 0.95, 0
     tgt1 = drv1 = target_mps(sched, sched_dt, 0.0)  # the view's ends are the schedule's
-    p_audit = al.audit_scalars(p)
+    p_audit, (r_n, r_t, r_fuel, r_tmax, r_tmot) = al.audit_scalars(p), ref
     ie = jt = ic = i_lp = i_pp = j_pe = i_sp = j_sn = j_pn = i_en = j_et = 0  # each axis's last cell, walked from
     for k in range(n_steps):
         t = k * dt
@@ -359,8 +359,8 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
         f_tot, vm = st.audit_step(acc, ph, p, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G, torques,
                                   (f_a, f_bb, f_cc, f_b), (f_map, f_accel, f_tip), tgt1, dfco, locked, dt)
         if audited:
-            al.check_step(chk, prev, ph, p_audit, ref, not neutral, shifting, v, v1, w_e, w_e1, w_t0, w_t1, G,
-                          torques, f_a, f_b, eff_prev, k_w, t_fuel, f_map, dfco, dt)
+            al.check_step(chk, prev, ph, p_audit, r_n, r_t, r_fuel, r_tmax, r_tmot, not neutral, shifting, v, v1,
+                          w_e, w_e1, w_t0, w_t1, G, torques, f_a, f_b, eff_prev, k_w, t_fuel, f_map, dfco, dt)
         cum_fuel, dist = cum_fuel + f_tot * dt, dist + vm * dt
         if k % every == 0:
             record(trace, k // every, t, tgt0, v, n_e, w_t0, w_e, gear, t_e, t_tb, t_out, locked, f_map, f_tot,

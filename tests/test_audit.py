@@ -107,8 +107,8 @@ def _check(p, ref, dt=0.01, **kw):
     """The checks' sums after the one step ``STEP`` with the torques given (else 0), by ``CHK_NAMES``."""
     c = {**STEP, **{t: 0.0 for t in TORQUES}, **kw}
     chk, prev = audit_loop.new_state(1)
-    audit_loop.check_step(chk, prev, 0, audit_loop.audit_scalars(p), ref.arrays, c["in_gear"], c["shifting"], c["speed_mps"],
-                          c["speed_end_mps"], c["engine_speed_radps"], c["engine_speed_end_radps"],
+    audit_loop.check_step(chk, prev, 0, audit_loop.audit_scalars(p), *ref.arrays, c["in_gear"], c["shifting"],
+                          c["speed_mps"], c["speed_end_mps"], c["engine_speed_radps"], c["engine_speed_end_radps"],
                           c["turbine_speed_radps"], c["turbine_speed_end_radps"], c["overall_ratio"],
                           tuple(float(c[t]) for t in TORQUES), c["road_load_A_N"], c["brake_force_N"],
                           c["gear_efficiency"], c["impeller_stiffness_Nm_s"], c["fuel_torque_Nm"],
