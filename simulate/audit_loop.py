@@ -255,7 +255,9 @@ def invariants(chk, ph, p, ref_n, i_n, ref_tmax, ref_tmot, in_gear, shifting, v,
     _count(chk, ph, 11, p_t - p_i > tol * (abs(p_i) + abs(p_t)) + 1e-9, p_t - p_i, 4)
 
 
-@njit(cache=True, error_model="numpy")  # a call, not inlined: a third off the compile, no measurable cost a step
+# a call, not inlined (a third off the compile); without numba's reference counting (``_nrt=False``:
+# it allocates nothing), since counting the seven arrays it is passed cost two atomic updates each, every step
+@njit(cache=True, error_model="numpy", _nrt=False)
 def check_step(chk, prev, ph, p, ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot, in_gear, shifting, v, v1, w_e, w_e1,
                w_t, w_t1, ratio, torques_Nm, road_A_N, brake_N, efficiency, stiffness_Nm_s, fuel_torque_Nm,
                fuel_map_g_per_s, cut, dt):
@@ -286,6 +288,9 @@ def check_step(chk, prev, ph, p, ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot, in_
     -----
     A real call, not inlined: the loop's own arithmetic stays free of the checks'
     register pressure, and the call costs less than the record of every step it replaces.
+    Compiled without reference counting (``_nrt=False``): numba otherwise takes a reference
+    to each array argument on entry and drops it on return, an atomic update each, which
+    was a third of an audited run's time (``tests/test_refcounts.py``).
     """
     jump_J, jump_mag = recompute(chk, ph, prev, p, in_gear, shifting, v, v1, w_e, w_e1, w_t, w_t1, ratio,
                                  torques_Nm, road_A_N, brake_N, dt)

@@ -189,13 +189,15 @@ def initial_state(m, p, opts, neutral, sched):
     return v, gear, G, w_t, max(p.idle_speed_rpm / RPM_PER_RADPS, w_t), view
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def decide_gear(m, p, gear, v, p_dem, time_in_gear, w_e, w_t0, w_e_prev, dt):
     """The shift controller's decision (:func:`simulate.shift.choose_gear`), taken every
     ``decision_interval_s``: a real call, so the step loop carries none of its table lookups.
 
     The converter slip and the engine's rise expected until the next decision [rpm] let the
-    strategy shift before its engine-speed limit rather than after it.
+    strategy shift before its engine-speed limit rather than after it. Compiled without
+    reference counting (``_nrt=False``), as :func:`simulate.shift.choose_gear`: reading the
+    model's eleven tables here would otherwise take a reference to each, at every decision.
     """
     slip_rpm = max(0.0, w_e - w_t0) * RPM_PER_RADPS
     rise_rpm = max(0.0, w_e - w_e_prev) / dt * p.decision_interval_s * RPM_PER_RADPS

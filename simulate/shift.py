@@ -251,7 +251,7 @@ def table_gear(p, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps, engin
     return gear
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def choose_gear(p, ratio, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps,
                 engine_power_W, time_in_gear_s, slip_rpm=0.0, rise_rpm=0.0):
     """The gear the kit's strategy picks at a controller decision, 0-based.
@@ -279,6 +279,10 @@ def choose_gear(p, ratio, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd
     -----
     A new strategy is a function in this file, one branch here and its name in
     :data:`simulate.params.SHIFT_STRATEGIES` (with its parameters there, if any).
+    It must not allocate: this function is compiled without numba's reference counting
+    (``_nrt=False``), which otherwise took and dropped a reference to each of the eleven
+    arrays at every decision, two atomic updates each (a tenth of the loop's time;
+    ``tests/test_refcounts.py``).
     """
     code = int(p.shift_strategy_code)
     if code == TABLE:
