@@ -138,8 +138,9 @@ def record(trace, row, t, tgt0, v, n_e, w_t0, w_e, gear, t_e, t_tb, t_out, locke
            t_cmd, t_max, f_b, lp, dist, cut, p_dem):
     """Write one row of the trace (values at the start of the step; see ``TRACE_NAMES``).
 
-    Not inlined: called every ``trace_every`` steps, a real call (arrays passed borrowed)
-    costs less than the reference-count updates an inlined one adds to every step.
+    Not inlined: called every ``trace_every`` steps, a real call (the reference-count pair
+    numba makes for its one array is pruned in this straight-line body) costs less than the
+    reference-count updates an inlined one adds to every step.
     """
     trace[row, T_TIME] = t
     trace[row, T_TGT] = tgt0
