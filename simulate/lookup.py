@@ -6,6 +6,13 @@ grid is held at the end value (no extrapolation). A lookup allocates nothing:
 :func:`locate_row_near` walk to it from a cell the caller remembers (the step
 loop's operating points move a cell or less a step, so the walk is a
 comparison or two) and return exactly what :func:`locate` returns.
+
+Each is a plain compiled function, not inlined by numba (``inline="always"``) and
+compiled without reference counting (``_nrt=False``: it allocates nothing). LLVM
+inlines them into the step loop when it optimises the linked module, so a run takes
+the same time, while numba's front end types each once per signature instead of once
+per call site (the loop has about thirty): the compile took 18.6-18.8 s of CPU with
+them inlined by numba and 13.6-15.3 s without (``docs/simulator.md``, "Speed").
 """
 
 from __future__ import annotations
@@ -13,7 +20,7 @@ from __future__ import annotations
 from numba import njit
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def locate(grid, n, x):
     """Cell index ``i`` and fraction ``f`` of ``x`` in ``grid[:n]``, clamped to the ends.
 
@@ -36,7 +43,7 @@ def locate(grid, n, x):
     return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def locate_near(grid, n, x, i):
     """:func:`locate`, the cell walked to from cell ``i >= 0`` (the caller's last answer for this grid).
 
@@ -62,7 +69,7 @@ def locate_near(grid, n, x, i):
     return i, (x - grid[i]) / (grid[i + 1] - grid[i])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def locate_row_near(grid2, row, n, x, i):
     """:func:`locate_near` on row ``row`` of padded grids ``grid2`` (valid length ``n``), without a row view."""
     if x <= grid2[row, 0]:
@@ -78,13 +85,13 @@ def locate_row_near(grid2, row, n, x, i):
     return i, (x - grid2[row, i]) / (grid2[row, i + 1] - grid2[row, i])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def at(values, i, f):
     """Value of a 1-D table at a located point: ``values[i] + f (values[i+1] − values[i])``."""
     return values[i] + f * (values[i + 1] - values[i])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def at2(z, i, fx, j, fy):
     """Value of a 2-D table at located points ``(i, fx)``, ``(j, fy)`` (bilinear)."""
     z0 = z[i, j] + fy * (z[i, j + 1] - z[i, j])
@@ -92,7 +99,7 @@ def at2(z, i, fx, j, fy):
     return z0 + fx * (z1 - z0)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def at3(z, k, i, fx, j, fy):
     """Value of the slice ``z[k]`` of a 3-D table at located points (as :func:`bilinear3`)."""
     z0 = z[k, i, j] + fy * (z[k, i, j + 1] - z[k, i, j])
@@ -100,14 +107,14 @@ def at3(z, k, i, fx, j, fy):
     return z0 + fx * (z1 - z0)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def interp1(grid, values, x):
     """Linear interpolation of ``values`` on ``grid`` at ``x``, held at the ends."""
     i, f = locate(grid, grid.shape[0], x)
     return values[i] + f * (values[i + 1] - values[i])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def interp1_row(grid2, values2, lens, row, x):
     """Linear interpolation on row ``row`` of padded curves (valid length ``lens[row]``)."""
     n = int(lens[row])
@@ -115,7 +122,7 @@ def interp1_row(grid2, values2, lens, row, x):
     return values2[row, i] + f * (values2[row, i + 1] - values2[row, i])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def bilinear(gx, gy, z, x, y):
     """Bilinear interpolation of ``z[ix, iy]`` at ``(x, y)``, held at the grid's edges.
 
@@ -131,7 +138,7 @@ def bilinear(gx, gy, z, x, y):
     return z0 + fx * (z1 - z0)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def bilinear3(gx, gy, z, k, x, y):
     """:func:`bilinear` on the slice ``z[k]`` of a 3-D table."""
     i, fx = locate(gx, gx.shape[0], x)
@@ -141,7 +148,7 @@ def bilinear3(gx, gy, z, k, x, y):
     return z0 + fx * (z1 - z0)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def slope(grid, values, i, x):
     """Slope of a 1-D table in the located cell ``i`` of ``x``; 0 outside the grid (held ends)."""
     if x > grid[0] and x < grid[grid.shape[0] - 1]:
@@ -149,7 +156,7 @@ def slope(grid, values, i, x):
     return 0.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def interp1_row_near(grid2, values2, lens, row, x, i):
     """:func:`interp1_row`, the cell walked to from cell ``i``; returns ``(value, cell)``."""
     i, f = locate_row_near(grid2, row, int(lens[row]), x, i)
