@@ -1,14 +1,18 @@
-"""Glue for Snakemake scripts: logging, clean failure messages, no partial outputs.
+"""Glue for Snakemake jobs: logging, clean failure messages, no partial outputs.
 
-Every script ends in ``run(snakemake, main)``: the log goes to the rule's
-``log:`` file, and a :class:`~pipeline.errors.KitError` or
+Every rule script (``workflow/scripts/<name>.py``) has a ``main(job)``; it runs
+either in a process of its own, ``script:`` jobs, whose file ends in
+``run(snakemake, main)``, or in Snakemake's own process, ``run:`` jobs, whose
+rule calls ``in_process("<name>", ...)`` (see :func:`in_process` for which and
+why). Either way the log goes to the rule's ``log:`` file, and a :class:`~pipeline.errors.KitError` or
 :class:`~pipeline.errors.PipelineError` (or the simulator's
 :class:`~simulate.errors.InputError`, :class:`~simulate.errors.SimulationError`) stops the job with its one-line
 message (no traceback into numpy), so the user sees which file, column and
 line to fix.
 
 Each job's log ends with its time (the rule's work, wall; the process's CPU, imports
-included): where a build's time goes, without a benchmark file per rule.
+included, or the thread's for a job run in Snakemake's process): where a build's time
+goes, without a benchmark file per rule.
 
 Each file is written atomically (:mod:`pipeline.provenance`), and a job that
 fails or is interrupted (Ctrl-C, SIGTERM from a scheduler) removes every
@@ -18,10 +22,13 @@ provenance record and a rerun starts clean.
 
 from __future__ import annotations
 
+import importlib.util
 import logging
 import signal
 import sys
+import threading
 import time
+import types
 from collections.abc import Callable
 from pathlib import Path
 
@@ -68,3 +75,106 @@ def run(smk, main: Callable[[object], None]) -> None:
         with open(log_path, "a", encoding="utf-8") as f:
             f.write(f"job time: {time.perf_counter() - t0:.2f} s in the rule's work, "
                     f"{time.process_time():.2f} s CPU in this process (imports included)\n")
+
+
+# ---- jobs run in Snakemake's own process (run: rules)
+
+#: one in-process job at a time: pyplot's figure registry and HDF5 (under netCDF4) are not
+#: thread-safe, and the GIL would serialise the jobs' Python anyway
+_JOB_LOCK = threading.Lock()
+_MAINS: dict[Path, Callable[[object], None]] = {}
+SCRIPTS = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
+
+
+class JobFailed(SystemExit):
+    """A run: job stopped by a kit or pipeline error, already logged with its one-line message.
+
+    A :class:`SystemExit` (code 1), as the job's own process would end in a script: job:
+    Snakemake records the job as failed without printing a traceback into the pipeline.
+    """
+
+
+def script_main(script: str) -> Callable[[object], None]:
+    """The ``main`` of ``workflow/scripts/<script>.py``, loaded once per process."""
+    path = SCRIPTS / f"{script}.py"
+    if path not in _MAINS:
+        spec = importlib.util.spec_from_file_location(f"workflow_scripts.{script}", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        _MAINS[path] = module.main
+    return _MAINS[path]
+
+
+class _ThisThread(logging.Filter):
+    """Only the records this job's thread makes, and none of Snakemake's own."""
+
+    def __init__(self):
+        super().__init__()
+        self.ident = threading.get_ident()
+
+    def filter(self, record):
+        return record.thread == self.ident and not record.name.startswith("snakemake")
+
+
+def in_process(script: str, input, output, params, wildcards, log, rule, threads, config) -> None:
+    """Run ``workflow/scripts/<script>.py``'s ``main`` as a ``run:`` job, in Snakemake's process.
+
+    The pipeline's derivations, each a few tenths of a second of work, would
+    otherwise each start a Python process and import numpy, pandas, pydantic,
+    xarray, scipy and matplotlib again (0.3-1.2 s a job, most of a cold build's
+    CPU on two cores); here they are imported once. The default profile sets
+    ``force-use-threads`` so Snakemake runs ``run:`` jobs in its own threads
+    (without it, or on a cluster, each is a Snakemake process of its own, and
+    runs the same ``main``). Jobs in this process take turns (one lock): the
+    figures' pyplot and netCDF4's HDF5 are not thread-safe. The numba compile
+    and the report stay ``script:`` jobs, processes of their own: the compile
+    runs beside the derivations on the other core, and the report forks
+    workers, which a process with threads must not.
+
+    Parameters
+    ----------
+    script : str
+        The script's name, without ``.py``.
+    input, output, params, wildcards, log, rule, threads, config
+        The ``run:`` block's own names, passed as the job ``main`` reads them
+        (as ``snakemake.input`` and so on in a ``script:`` job).
+    """
+    job = types.SimpleNamespace(input=input, output=output, params=params, wildcards=wildcards, log=log,
+                                rule=rule, threads=threads, config=config)
+    with _JOB_LOCK:
+        _run_here(job, script_main(script))
+
+
+def _run_here(smk, main: Callable[[object], None]) -> None:
+    log_path = Path(smk.log[0]) if len(smk.log) else None
+    mine = _ThisThread()
+    handlers: list[logging.Handler] = [logging.StreamHandler(sys.stderr)]
+    if log_path is not None:
+        log_path.parent.mkdir(parents=True, exist_ok=True)
+        handlers.append(logging.FileHandler(log_path, mode="w", encoding="utf-8"))
+    root = logging.getLogger()
+    for h in handlers:
+        h.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+        h.addFilter(mine)
+        root.addHandler(h)
+    if root.level > logging.INFO:
+        root.setLevel(logging.INFO)  # the jobs' INFO lines; only the handlers above take them
+    t0, c0 = time.perf_counter(), time.thread_time()
+    try:
+        try:
+            main(smk)
+        except (KitError, PipelineError, InputError, SimulationError) as e:
+            _remove_outputs(smk)
+            logging.getLogger(smk.rule).error("%s", e)
+            raise JobFailed(1) from None
+        except BaseException:
+            _remove_outputs(smk)
+            raise
+    finally:
+        for h in handlers:
+            root.removeHandler(h)
+            h.close()
+    if log_path is not None:
+        with open(log_path, "a", encoding="utf-8") as f:
+            f.write(f"job time: {time.perf_counter() - t0:.2f} s in the rule's work, "
+                    f"{time.thread_time() - c0:.2f} s CPU in this thread (in Snakemake's process)\n")

@@ -1,5 +1,8 @@
 # Snakemake reads this profile automatically when run from the project folder.
 cores: 2
+# run: jobs (the derivations, pipeline.workflow.in_process) in Snakemake's own threads, not a
+# Snakemake process each: their imports are paid once a build
+force-use-threads: true
 rerun-triggers: [mtime, params, input, software-env, code]
 printshellcmds: true
 show-failed-logs: true

@@ -6,6 +6,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(workflow.basedir).resolve()))
 
 from pipeline.kit import STANDARD_CYCLES, invalid_vehicles, load_kit, vehicles as _kit_vehicles  # noqa: E402
+from pipeline.workflow import in_process  # noqa: E402,F401  (the run: rules' body)
 from snakemake.exceptions import WorkflowError  # noqa: E402
 
 # kits whose folder names are valid kit names (pipeline.kit.VEHICLE_NAME); any other folder is ignored,

@@ -24,5 +24,5 @@ rule cycle:
         cycle="|".join(STANDARD_CYCLES),
     log:
         "logs/cycles/{cycle}.log",
-    script:
-        "../scripts/cycle.py"
+    run:
+        in_process("cycle", input, output, params, wildcards, log, rule, threads, config)

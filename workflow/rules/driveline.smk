@@ -17,8 +17,8 @@ rule driveline_fuel_meter:
         prov="derived/{vehicle}/parts/fuel_meter.json.prov.json",
     log:
         "logs/{vehicle}/driveline_fuel_meter.log",
-    script:
-        "../scripts/driveline_fuel_meter.py"
+    run:
+        in_process("driveline_fuel_meter", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule driveline_rolling_radius:
@@ -33,8 +33,8 @@ rule driveline_rolling_radius:
         factor=DRIVELINE.rolling_radius_factor,
     log:
         "logs/{vehicle}/driveline_rolling_radius.log",
-    script:
-        "../scripts/driveline_rolling_radius.py"
+    run:
+        in_process("driveline_rolling_radius", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule driveline_accessories:
@@ -48,8 +48,8 @@ rule driveline_accessories:
         prov="derived/{vehicle}/parts/accessories.json.prov.json",
     log:
         "logs/{vehicle}/driveline_accessories.log",
-    script:
-        "../scripts/driveline_accessories.py"
+    run:
+        in_process("driveline_accessories", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule driveline_shift_table:
@@ -66,8 +66,8 @@ rule driveline_shift_table:
         figure_prov="derived/{vehicle}/figures/shift_table.png.prov.json",
     log:
         "logs/{vehicle}/driveline_shift_table.log",
-    script:
-        "../scripts/driveline_shift_table.py"
+    run:
+        in_process("driveline_shift_table", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule driveline_line_pressure:
@@ -86,8 +86,8 @@ rule driveline_line_pressure:
         breakpoints=DRIVELINE.line_pressure_breakpoints,
     log:
         "logs/{vehicle}/driveline_line_pressure.log",
-    script:
-        "../scripts/driveline_line_pressure.py"
+    run:
+        in_process("driveline_line_pressure", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule driveline_torque_converter:
@@ -106,8 +106,8 @@ rule driveline_torque_converter:
         converter=DRIVELINE.converter_params(),
     log:
         "logs/{vehicle}/driveline_torque_converter.log",
-    script:
-        "../scripts/driveline_torque_converter.py"
+    run:
+        in_process("driveline_torque_converter", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule driveline_transmission:
@@ -131,8 +131,8 @@ rule driveline_transmission:
         figure_oil_temp_C=DRIVELINE.oil_temp_C,
     log:
         "logs/{vehicle}/driveline_transmission.log",
-    script:
-        "../scripts/driveline_transmission.py"
+    run:
+        in_process("driveline_transmission", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule driveline_road_load:
@@ -158,5 +158,5 @@ rule driveline_road_load:
         coast_engine_torque_Nm=DRIVELINE.coast_engine_torque_Nm,
     log:
         "logs/{vehicle}/driveline_road_load.log",
-    script:
-        "../scripts/driveline_road_load.py"
+    run:
+        in_process("driveline_road_load", input, output, params, wildcards, log, rule, threads, config)

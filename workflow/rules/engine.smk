@@ -25,8 +25,8 @@ rule engine_inertia:
         end_speed_rpm=WORKFLOW_CONFIG.engine.spindown_end_speed_rpm,
     log:
         "logs/{vehicle}/engine_inertia.log",
-    script:
-        "../scripts/engine_inertia.py"
+    run:
+        in_process("engine_inertia", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule engine_map:
@@ -45,8 +45,8 @@ rule engine_map:
         grid=WORKFLOW_CONFIG.engine.grid_params(),
     log:
         "logs/{vehicle}/engine_map.log",
-    script:
-        "../scripts/engine_map.py"
+    run:
+        in_process("engine_map", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule engine_figures:
@@ -69,5 +69,5 @@ rule engine_figures:
         max_torque_prov="derived/{vehicle}/figures/engine_max_torque.png.prov.json",
     log:
         "logs/{vehicle}/engine_figures.log",
-    script:
-        "../scripts/engine_figures.py"
+    run:
+        in_process("engine_figures", input, output, params, wildcards, log, rule, threads, config)

@@ -10,8 +10,8 @@ rule kit_check:
         prov=KIT_CHECK_FILE + ".prov.json",
     log:
         "logs/{vehicle}/kit_check.log",
-    script:
-        "../scripts/kit_check.py"
+    run:
+        in_process("kit_check", input, output, params, wildcards, log, rule, threads, config)
 
 
 def kit_optional(kind):
@@ -42,8 +42,8 @@ rule test_results:
         prov="derived/{vehicle}/test_results.csv.prov.json",
     log:
         "logs/{vehicle}/test_results.log",
-    script:
-        "../scripts/test_results.py"
+    run:
+        in_process("test_results", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule reference_models:
@@ -57,8 +57,8 @@ rule reference_models:
         prov="derived/{vehicle}/reference_models.csv.prov.json",
     log:
         "logs/{vehicle}/reference_models.log",
-    script:
-        "../scripts/reference_models.py"
+    run:
+        in_process("reference_models", input, output, params, wildcards, log, rule, threads, config)
 
 
 rule kit_cycle:
@@ -71,8 +71,8 @@ rule kit_cycle:
         prov="derived/{vehicle}/cycles/{cycle}.csv.prov.json",
     log:
         "logs/{vehicle}/kit_cycle_{cycle}.log",
-    script:
-        "../scripts/kit_cycle.py"
+    run:
+        in_process("kit_cycle", input, output, params, wildcards, log, rule, threads, config)
 
 
 def vehicle_json_parts(wildcards):
@@ -93,8 +93,8 @@ rule vehicle_json:
         prov="derived/{vehicle}/vehicle.json.prov.json",
     log:
         "logs/{vehicle}/vehicle_json.log",
-    script:
-        "../scripts/vehicle_json.py"
+    run:
+        in_process("vehicle_json", input, output, params, wildcards, log, rule, threads, config)
 
 
 # A kit whose vehicle.yaml does not load gets no simulate rule (its outputs depend on the kit), so a

@@ -45,8 +45,8 @@ rule simulation_setup:
         vehicle=lambda w: w.vehicle,
     log:
         "logs/{vehicle}/simulation_setup.log",
-    script:
-        "../scripts/simulation_setup.py"
+    run:
+        in_process("simulation_setup", input, output, params, wildcards, log, rule, threads, config)
 
 
 def _trace_inputs(wildcards):
@@ -70,8 +70,8 @@ rule targets:
         vehicle=lambda w: w.vehicle,
     log:
         "logs/{vehicle}/targets.log",
-    script:
-        "../scripts/targets.py"
+    run:
+        in_process("targets", input, output, params, wildcards, log, rule, threads, config)
 
 
 # ---- the simulator
@@ -116,5 +116,5 @@ for _v in VEHICLES:
             closure_tol_pct=WORKFLOW_CONFIG.simulate.closure_tol_pct,
         log:
             f"logs/{_v}/simulate.log",
-        script:
-            "../scripts/simulate_vehicle.py"
+        run:
+            in_process("simulate_vehicle", input, output, params, wildcards, log, rule, threads, config)

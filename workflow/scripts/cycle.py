@@ -6,7 +6,6 @@ workflow/rules/cycles.smk), since the content is checked against EPA's figures e
 
 from pipeline.cycles import SCHEDULES, obtain, to_csv_text
 from pipeline.provenance import write_provenance, write_text
-from pipeline.workflow import run
 
 
 def main(smk):
@@ -18,6 +17,3 @@ def main(smk):
     write_provenance(smk.output.csv, rule="cycle", function="pipeline.cycles.obtain", inputs=inputs,
                      params={"mirror": mirror, "epa_url": SCHEDULES[name].url},
                      sources={"schedule": origin})
-
-
-run(snakemake, main)  # noqa: F821

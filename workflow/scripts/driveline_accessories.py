@@ -7,7 +7,6 @@ from pipeline.accessories import accessory_part
 from pipeline.kit import load_kit
 from pipeline.provenance import write_json, write_provenance
 from pipeline.readers import read
-from pipeline.workflow import run
 
 
 def main(sm):
@@ -27,6 +26,3 @@ def main(sm):
                      sources={k: getattr(acc, k).source for k in ("alternator_efficiency", "mechanical_W",
                                                                   "electrical_load_from")},
                      events=events)
-
-
-run(snakemake, main)  # noqa: F821

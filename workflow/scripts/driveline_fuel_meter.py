@@ -7,7 +7,6 @@ from pipeline.fuel_meter import fuel_meter_part
 from pipeline.kit import load_kit
 from pipeline.provenance import write_json, write_provenance
 from pipeline.readers import read
-from pipeline.workflow import run
 
 
 def main(sm):
@@ -21,6 +20,3 @@ def main(sm):
     write_provenance(sm.output.part, rule=sm.rule, function="pipeline.fuel_meter.fuel_meter_ratio",
                      inputs={"fuel_meter": meta["file"], "vehicle": str(kit.yaml_path)},
                      params={"n_tests": len(df)}, events=events)
-
-
-run(snakemake, main)  # noqa: F821

@@ -5,7 +5,6 @@ from pipeline.kit import load_kit
 from pipeline.line_pressure import line_pressure_fit
 from pipeline.provenance import write_json, write_png, write_provenance
 from pipeline.readers import read
-from pipeline.workflow import run
 
 
 def main(sm):
@@ -24,6 +23,3 @@ def main(sm):
     write_png(sm.output.figure, fig)
     write_provenance(sm.output.figure, rule=sm.rule, function="pipeline.figures.line_pressure_figure",
                      inputs=inputs, params={"breakpoints": n_bp})
-
-
-run(snakemake, main)  # noqa: F821

@@ -10,7 +10,6 @@ from pipeline.kit import load_kit
 from pipeline.provenance import write_json, write_png, write_provenance
 from pipeline.readers import read
 from pipeline.road_load import coast_engine_torque, coast_spin_force, road_load_part
-from pipeline.workflow import run
 
 
 def main(sm):
@@ -50,6 +49,3 @@ def main(sm):
     write_png(sm.output.figure, fig)
     write_provenance(sm.output.figure, rule=sm.rule, function="pipeline.figures.coastdown_figure",
                      inputs=inputs, params={"oil_temp_C": oil})
-
-
-run(snakemake, main)  # noqa: F821

@@ -5,7 +5,6 @@ import logging
 from pipeline.kit import load_kit
 from pipeline.provenance import Event, write_json, write_provenance
 from pipeline.tire import rolling_radius_m
-from pipeline.workflow import run
 
 
 def main(sm):
@@ -26,6 +25,3 @@ def main(sm):
     write_provenance(sm.output.part, rule=sm.rule, function="pipeline.tire.rolling_radius_m",
                      inputs={"vehicle": str(kit.yaml_path)}, params={"rolling_radius_factor": factor},
                      events=events, sources=sources)
-
-
-run(snakemake, main)  # noqa: F821

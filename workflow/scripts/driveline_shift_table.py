@@ -7,7 +7,6 @@ from pipeline.kit import load_kit
 from pipeline.provenance import write_json, write_png, write_provenance
 from pipeline.readers import read
 from pipeline.shifts import shift_table
-from pipeline.workflow import run
 
 
 def main(sm):
@@ -24,6 +23,3 @@ def main(sm):
     write_png(sm.output.figure, fig)
     write_provenance(sm.output.figure, rule=sm.rule, function="pipeline.figures.shift_table_figure",
                      inputs=inputs)
-
-
-run(snakemake, main)  # noqa: F821

@@ -7,7 +7,6 @@ from pipeline.kit import load_kit
 from pipeline.provenance import write_netcdf, write_png, write_provenance
 from pipeline.readers import read
 from pipeline.torque_converter import converter_table
-from pipeline.workflow import run
 
 
 def main(sm):
@@ -31,6 +30,3 @@ def main(sm):
     write_png(sm.output.figure, fig)
     write_provenance(sm.output.figure, rule=sm.rule, function="pipeline.figures.converter_figure",
                      inputs=inputs, params=params)
-
-
-run(snakemake, main)  # noqa: F821

@@ -9,7 +9,6 @@ from pipeline.kit import load_kit
 from pipeline.provenance import write_netcdf, write_png, write_provenance
 from pipeline.readers import read
 from pipeline.transmission import transmission_tables
-from pipeline.workflow import run
 
 
 def main(sm):
@@ -46,6 +45,3 @@ def main(sm):
     write_png(sm.output.fig_spin, fig)
     write_provenance(sm.output.fig_spin, rule=sm.rule, function="pipeline.figures.spin_loss_figure",
                      inputs=inputs, params={"oil_temp_C": th})
-
-
-run(snakemake, main)  # noqa: F821

@@ -9,7 +9,6 @@ from pipeline import figures
 from pipeline.kit import load_kit
 from pipeline.provenance import write_png, write_provenance
 from pipeline.readers import read
-from pipeline.workflow import run
 
 log = logging.getLogger("engine_figures")
 FUNCTIONS = {"fuel": "pipeline.figures.engine_fuel_map_figure", "bsfc": "pipeline.figures.engine_bsfc_figure",
@@ -37,6 +36,3 @@ def main(smk):
         write_png(smk.output[key], fig)
         write_provenance(smk.output[key], rule=smk.rule, function=FUNCTIONS[key], inputs=inputs)
     log.info("wrote 4 engine figures")
-
-
-run(snakemake, main)  # noqa: F821

@@ -8,7 +8,6 @@ from pipeline import figures, inertia, plausibility
 from pipeline.kit import load_kit
 from pipeline.provenance import Event, write_json, write_png, write_provenance
 from pipeline.readers import read
-from pipeline.workflow import run
 
 log = logging.getLogger("engine_inertia")
 
@@ -65,6 +64,3 @@ def main(smk):
     write_provenance(smk.output.figure, rule=smk.rule, function="pipeline.figures.spindown_figure",
                      inputs=inputs, params={"inertia_kgm2": fit.inertia_kgm2, "rms_error_rpm": fit.rms_error_rpm,
                                             "max_abs_error_rpm": float(np.max(np.abs(sim - n[w])))})
-
-
-run(snakemake, main)  # noqa: F821

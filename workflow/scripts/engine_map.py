@@ -8,7 +8,6 @@ from pipeline import plausibility
 from pipeline.kit import load_kit
 from pipeline.provenance import write_netcdf, write_provenance
 from pipeline.readers import read
-from pipeline.workflow import run
 
 log = logging.getLogger("engine_map")
 
@@ -53,6 +52,3 @@ def main(smk):
               "idle_fuel_map_basis_g_per_s": idle_map, "surface_fit_degree_used": r.degree_used}
     write_provenance(smk.output.nc, rule=smk.rule, function="pipeline.engine_map.build_engine_map", inputs=inputs,
                      params=params, events=events, sources=sources)
-
-
-run(snakemake, main)  # noqa: F821

@@ -7,7 +7,6 @@ from pipeline import plausibility
 from pipeline.kit import KIT_FILES, load_kit
 from pipeline.provenance import noted_columns, sha256_file, write_json, write_provenance
 from pipeline.readers import validate
-from pipeline.workflow import run
 
 
 def main(smk):
@@ -32,6 +31,3 @@ def main(smk):
     write_json(smk.output.check, record)
     write_provenance(smk.output.check, rule="kit_check", function="pipeline.readers.validate",
                      inputs={"kit": list(smk.input.kit)})
-
-
-run(snakemake, main)  # noqa: F821

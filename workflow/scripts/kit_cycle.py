@@ -4,7 +4,6 @@ from pipeline.cycles import distance_mi, to_csv_text
 from pipeline.kit import load_kit
 from pipeline.provenance import write_provenance, write_text
 from pipeline.readers import read_cycle
-from pipeline.workflow import run
 
 
 def main(smk):
@@ -14,6 +13,3 @@ def main(smk):
     write_provenance(smk.output.csv, rule="kit_cycle", function="pipeline.readers.read_cycle",
                      inputs={"schedule": smk.input.schedule},
                      params={"samples": len(df), "distance_mi": distance_mi(df["time_s"], df["speed_mph"])})
-
-
-run(snakemake, main)  # noqa: F821

@@ -5,7 +5,6 @@ import pandas as pd
 from pipeline.kit import load_kit
 from pipeline.provenance import write_provenance, write_text
 from pipeline.readers import SPECS, read
-from pipeline.workflow import run
 
 
 def main(smk):
@@ -20,6 +19,3 @@ def main(smk):
     write_text(smk.output.csv, df[cols].to_csv(index=False, lineterminator="\n"))
     write_provenance(smk.output.csv, rule="reference_models", function="pipeline.readers.read", inputs=inputs,
                      params={"present": kit.has("reference_models")})
-
-
-run(snakemake, main)  # noqa: F821

@@ -9,7 +9,6 @@ import logging
 from pathlib import Path
 
 from pipeline.provenance import Event, write_provenance
-from pipeline.workflow import run
 from simulate import audit, inputs, performance, results
 from simulate.errors import SimulationError
 
@@ -61,6 +60,3 @@ def main(smk):
         ev = [Event(*e) for e in results.table_range_events(r, models[r.test_weight])]
         write_provenance(out, rule="simulate", function="simulate.results.trace_dataset", inputs=ins,
                          params={**prm, "run": f"{r.test_weight}|{r.cycle}"}, events=ev, sources=src)
-
-
-run(snakemake, main)  # noqa: F821

@@ -3,7 +3,6 @@
 from pipeline.kit import load_kit
 from pipeline.provenance import write_json, write_provenance
 from pipeline.simulation_setup import setup_sources, simulation_setup
-from pipeline.workflow import run
 
 
 def main(smk):
@@ -11,6 +10,3 @@ def main(smk):
     write_json(smk.output.setup, simulation_setup(kit))
     write_provenance(smk.output.setup, rule="simulation_setup", function="pipeline.simulation_setup.simulation_setup",
                      inputs={"vehicle_yaml": smk.input.vehicle_yaml}, params={}, sources=setup_sources(kit))
-
-
-run(snakemake, main)  # noqa: F821

@@ -3,7 +3,6 @@
 from pipeline.kit import load_kit
 from pipeline.provenance import Event, write_provenance, write_text
 from pipeline.targets import kit_trace_targets, targets_csv, targets_table
-from pipeline.workflow import run
 
 
 def main(smk):
@@ -16,6 +15,3 @@ def main(smk):
                      inputs={"traces": list(smk.input.traces), "vehicle_yaml": smk.input.vehicle_yaml},
                      params={"targets": {f"{tw}|{cyc}": tid for (tw, cyc), (tid, _, _) in sorted(targets.items())}},
                      events=events)
-
-
-run(snakemake, main)  # noqa: F821

@@ -11,7 +11,6 @@ from pipeline.calibration import assign_roles, provenance_path, read_calibration
 from pipeline.kit import load_kit
 from pipeline.provenance import write_provenance, write_text
 from pipeline.readers import SPECS, read
-from pipeline.workflow import run
 
 
 def main(smk):
@@ -32,6 +31,3 @@ def main(smk):
     write_provenance(smk.output.csv, rule="test_results", function="pipeline.calibration.assign_roles",
                      inputs=inputs, params={"present": kit.has("test_results"),
                                             "fitted_parameters": [f.parameter for f in fitted]})
-
-
-run(snakemake, main)  # noqa: F821

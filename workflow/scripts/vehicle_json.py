@@ -4,7 +4,6 @@ import json
 
 from pipeline.errors import PipelineError
 from pipeline.provenance import write_json, write_provenance
-from pipeline.workflow import run
 
 
 def main(smk):
@@ -19,6 +18,3 @@ def main(smk):
     write_json(smk.output.json, merged)
     write_provenance(smk.output.json, rule="vehicle_json", function="workflow/scripts/vehicle_json.py",
                      inputs={"parts": list(smk.input.parts)})
-
-
-run(snakemake, main)  # noqa: F821
