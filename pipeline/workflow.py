@@ -86,11 +86,12 @@ _MAINS: dict[Path, Callable[[object], None]] = {}
 SCRIPTS = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
 
 
-class JobFailed(SystemExit):
-    """A run: job stopped by a kit or pipeline error, already logged with its one-line message.
+class JobFailed(Exception):
+    """A ``run:`` job stopped by a kit or pipeline error: its one-line message, already logged.
 
-    A :class:`SystemExit` (code 1), as the job's own process would end in a script: job:
-    Snakemake records the job as failed without printing a traceback into the pipeline.
+    Raised to Snakemake, which records the job as failed and names the rule (a
+    :class:`SystemExit`, as a ``script:`` job's process ends, would stop Snakemake's
+    own thread instead).
     """
 
 
@@ -166,7 +167,7 @@ def _run_here(smk, main: Callable[[object], None]) -> None:
         except (KitError, PipelineError, InputError, SimulationError) as e:
             _remove_outputs(smk)
             logging.getLogger(smk.rule).error("%s", e)
-            raise JobFailed(1) from None
+            raise JobFailed(str(e)) from None
         except BaseException:
             _remove_outputs(smk)
             raise
