@@ -3,7 +3,9 @@
 #   snakemake reports/malibu.html       (the default profile, profiles/default, sets cores)
 #   snakemake --config cycles_mirror=../shared/data/cycles ...   to read schedules from a mirror folder
 #
-# Rules are thin: each runs one script in workflow/scripts/ that calls the pipeline's methods.
+# Rules are thin: each runs the main() of one script in workflow/scripts/, which calls the pipeline's
+# methods: as a run: job in Snakemake's own process (in_process, the derivations) or as a script: job
+# in a process of its own (the compile, the report, the studies; docs/architecture.md, Snakemake).
 
 configfile: "config/config.yaml"
 

@@ -43,3 +43,51 @@ def test_a_failed_job_logs_its_error_not_a_time(tmp_path):
     text = (tmp_path / "logs" / "job.log").read_text(encoding="utf-8")
     assert "cannot be used" in text and "job time" not in text
     assert not out.exists()
+
+
+def test_an_in_process_job_logs_its_own_lines_only(tmp_path):
+    """A run: job (Snakemake's thread): its log takes its thread's records, not another thread's."""
+    import threading
+
+    from pipeline.workflow import _run_here
+
+    smk, out = _smk(tmp_path)
+    started, done = threading.Event(), threading.Event()
+
+    def other():
+        started.wait(5)
+        logging.getLogger("elsewhere").info("another thread's line")
+        done.set()
+
+    def main(s):
+        started.set()
+        done.wait(5)
+        logging.getLogger("demo").info("working")
+        out.write_text("done", encoding="utf-8")
+
+    t = threading.Thread(target=other)
+    t.start()
+    _run_here(smk, main)
+    t.join()
+    lines = (tmp_path / "logs" / "job.log").read_text(encoding="utf-8").splitlines()
+    assert lines[0] == "INFO demo: working" and len(lines) == 2
+    assert re.fullmatch(r"job time: \d+\.\d\d s in the rule's work, \d+\.\d\d s CPU in this thread "
+                        r"\(in Snakemake's process\)", lines[-1])
+    log = str((tmp_path / "logs" / "job.log").resolve())
+    assert not any(getattr(h, "baseFilename", None) == log for h in logging.getLogger().handlers)  # gone with it
+
+
+def test_an_in_process_failure_names_the_problem_and_leaves_no_output(tmp_path):
+    from pipeline.workflow import JobFailed, _run_here
+
+    smk, out = _smk(tmp_path)
+
+    def main(s):
+        out.write_text("half", encoding="utf-8")
+        raise PipelineError("somefile.csv", "cannot be used")
+
+    with pytest.raises(JobFailed, match="somefile.csv: cannot be used"):
+        _run_here(smk, main)
+    text = (tmp_path / "logs" / "job.log").read_text(encoding="utf-8")
+    assert "ERROR demo: somefile.csv: cannot be used" in text and "job time" not in text
+    assert not out.exists()
