@@ -57,6 +57,66 @@ def compile_core() -> str:
     return str(core.loop.signatures[-1])
 
 
+#: the loop's callees that are real calls, compiled apart in two groups side by side (rule
+#: simulator_compile_part), before the loop itself: the audit's checks (``check_step``) and the
+#: run's allocation; the run's start, the shift controller's decisions and the trace's rows
+PARTS = ("audit", "gears")
+
+
+def part_arguments(part: str) -> list[tuple]:
+    """The callees of one part and arguments with the types the loop calls them with.
+
+    Parameters
+    ----------
+    part : str
+        One of :data:`PARTS`.
+
+    Returns
+    -------
+    list of (dispatcher, tuple)
+        Each compiled function and example arguments (values meaningless). The types are
+        those :func:`simulate.core.loop` passes: ``tests/test_compiled.py`` checks that
+        compiling the loop after these adds no second specialisation of any of them.
+    """
+    from simulate import audit_loop, core
+
+    model, sched, _, phase_bounds_s, opts = example_arguments()
+    p, x = model.scalars, 0.5
+    if part == "audit":
+        chk, prev = audit_loop.new_state(phase_bounds_s.shape[0] - 1)
+        p_audit = audit_loop.AuditScalars(*(getattr(p, f) for f in audit_loop.AuditScalars._fields))
+        # chk, prev, segment, scalars, engine.nc, in gear, shifting, speeds (v, v1, w_e, w_e1, w_t, w_t1),
+        # ratio, the step's ten torques, forces, efficiency, stiffness, fuel torque and map fuel, cut, step
+        step = (chk, prev, 0, p_audit, *core._NO_REFERENCE, True, False, x, x, x, x, x, x, x, (x,) * 10,
+                x, x, x, x, x, x, False, x)
+        return [(audit_loop.new_state, (1,)), (audit_loop.audit_scalars, (p,)), (audit_loop.check_step, step),
+                (core.allocate, (x, phase_bounds_s, opts))]
+    if part == "gears":
+        # a trace row: time, target, speeds (v, engine, turbine, engine [rad/s]), gear, three torques,
+        # locked, fuels (map, total, cumulative), command, maximum, brake, line pressure, distance, cut, demand
+        row = (np.zeros((2, 2)), 0, x, x, x, x, x, x, 1, x, x, x, True, x, x, x, x, x, x, x, x, False, x)
+        return [(core.initial_state, (model, p, opts, False, sched)),
+                (core.decide_gear, (model, p, 1, x, x, x, x, x, x, x)), (core.record, row)]
+    raise ValueError(f"no compile part {part!r}: one of {', '.join(PARTS)}")
+
+
+def compile_part(part: str) -> list[str]:
+    """Compile (or load from numba's cache) the functions of one of :data:`PARTS`.
+
+    Returns
+    -------
+    list of str
+        ``"<module>.<function> <signature>"`` of each.
+    """
+    import numba
+
+    done = []
+    for fn, args in part_arguments(part):
+        fn.compile(tuple(numba.typeof(a) for a in args))
+        done.append(f"{fn.py_func.__module__}.{fn.py_func.__name__} {fn.signatures[-1]}")
+    return done
+
+
 def loop_arguments(model, sched, sched_dt, phase_bounds_s, opts) -> tuple:
     """The arguments :func:`simulate.core.run` passes to :func:`simulate.core.loop` for a run.
 

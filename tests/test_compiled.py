@@ -9,6 +9,8 @@ the workflow orders the compile job before every job that runs the loop.
 
 from __future__ import annotations
 
+import ast
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -86,7 +88,8 @@ def test_a_real_run_after_compile_core_adds_no_specialisation(real_arguments):
 
 
 def test_the_compile_job_comes_before_the_loop_jobs():
-    """The rule graph has an edge from simulator_compile to simulate_malibu and to study_batch."""
+    """The rule graph has an edge from simulator_compile to simulate_malibu and to study_batch, and one
+    from simulator_compile_part (the loop's callees) to simulator_compile."""
     exe = Path(sys.executable).with_name("snakemake")
     dag = subprocess.run([str(exe), "--forceall", "--rulegraph", "dot", "reports/studies/example/summary.html",
                           "reports/malibu/results.csv"], cwd=ROOT, capture_output=True, text=True, timeout=300)
@@ -99,3 +102,37 @@ def test_the_compile_job_comes_before_the_loop_jobs():
             ids[line.split('label = "')[1].split('"')[0]] = node
     for rule in ("simulate_malibu", "study_batch"):
         assert f"{ids['simulator_compile']} -> {ids[rule]}" in edges, (rule, edges)
+    assert f"{ids['simulator_compile_part']} -> {ids['simulator_compile']}" in edges, edges
+
+
+def test_the_loop_compiled_after_its_parts_loads_every_part_from_the_cache(tmp_path):
+    """As the workflow does it: one process compiles the parts (simulate.compiled.PARTS), another the loop.
+
+    The second must find every part function in numba's cache (no miss): a part compiled for
+    other types than the loop calls it with would be compiled again there, and the compile's
+    longest path would be the whole compile again.
+    """
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    parts = "from simulate import compiled\nfor part in compiled.PARTS:\n    compiled.compile_part(part)\n"
+    r = subprocess.run([sys.executable, "-c", parts], cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    loop = ("from simulate import compiled, core\n"
+            "compiled.compile_core()\n"
+            "for part in compiled.PARTS:\n"
+            "    for fn, _ in compiled.part_arguments(part):\n"
+            "        print(fn.py_func.__name__, sum(fn.stats.cache_hits.values()), sum(fn.stats.cache_misses.values()))\n"
+            "print('loop', sum(core.loop.stats.cache_hits.values()), sum(core.loop.stats.cache_misses.values()))\n")
+    r = subprocess.run([sys.executable, "-c", loop], cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    counts = {name: (int(hits), int(misses)) for name, hits, misses in (ln.split() for ln in r.stdout.splitlines())}
+    assert counts.pop("loop") == (0, 1)  # the loop itself was compiled here
+    assert len(counts) >= 6
+    assert all(hits >= 1 and misses == 0 for hits, misses in counts.values()), counts
+
+
+def test_the_rules_compile_the_parts_compiled_names():
+    """workflow/rules/simulate.smk's COMPILE_PARTS are simulate.compiled.PARTS (the rule file cannot import it)."""
+    text = (ROOT / "workflow" / "rules" / "simulate.smk").read_text(encoding="utf-8")
+    start = text.index("COMPILE_PARTS = [")
+    assert tuple(ast.literal_eval(text[start + len("COMPILE_PARTS = "):text.index("]", start) + 1])) == compiled.PARTS

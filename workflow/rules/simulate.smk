@@ -19,11 +19,35 @@ JIT_CODE = ["simulate/core.py", "simulate/stages.py", "simulate/audit_loop.py", 
 COMPILED = "build/simulator_compiled.json"
 
 
-rule simulator_compile:
+# the loop's callees that are real calls, in two groups (simulate.compiled.PARTS) compiled side by side
+# before the loop: the compile's longest path is one group and the loop, not everything in turn
+COMPILE_PARTS = ["audit", "gears"]
+
+
+rule simulator_compile_part:
     input:
         code=JIT_CODE + ["pipeline/workflow.py", "pipeline/errors.py", "workflow/scripts/simulator_compile.py"],
     output:
+        stamp="build/simulator_compiled_{part}.json",
+    wildcard_constraints:
+        part="|".join(COMPILE_PARTS),
+    params:
+        part=lambda w: w.part,
+    priority: 100
+    log:
+        "logs/simulator_compile_{part}.log",
+    script:
+        "../scripts/simulator_compile.py"
+
+
+rule simulator_compile:
+    input:
+        code=JIT_CODE + ["pipeline/workflow.py", "pipeline/errors.py", "workflow/scripts/simulator_compile.py"],
+        parts=expand("build/simulator_compiled_{part}.json", part=COMPILE_PARTS),
+    output:
         stamp=COMPILED,
+    params:
+        part="",
     priority: 100
     log:
         "logs/simulator_compile.log",
