@@ -420,6 +420,12 @@ def _parse_column(path: Path, spec: Spec, c, raw: pd.DataFrame, renamed: dict, t
         if frac.any():
             ln = _first(frac)
             raise KitError(path, "a whole number", column=c.name, line=ln, found=raw.loc[ln, c.name])
+        # beyond 2**53 a float holds no exact whole number (and 2**63 is no int64): a cast would raise
+        huge = ~missing & (num.abs() >= 2.0**53)
+        if huge.any():
+            ln = _first(huge)
+            raise KitError(path, "a whole number below 2**53 in magnitude", column=c.name, line=ln,
+                           found=raw.loc[ln, c.name])
         num = num.astype("Int64")
     shown = units.OUR_SPELLING.get(our_unit or "", "")
     below = None if c.lo is None else (num <= c.lo) if c.lo_open else (num < c.lo)

@@ -115,6 +115,9 @@ CASES = [
      [r"trans_spin_loss\.csv", r"line 2", r"column 'gear'", r"a gear 1\.\.4"]),
     ("fractional gear", lambda r: set_cell(fev(r, "trans_spin_loss.csv"), 0, "gear", "1.5"),
      [r"line 2", r"column 'gear'", r"a whole number"]),
+    # 2**63 is whole but no int64: the cast raised a TypeError (found by tests/test_readers_fuzz.py)
+    ("whole number beyond int64", lambda r: set_cell(fev(r, "trans_spin_loss.csv"), 0, "gear", "9.223372036854776e+18"),
+     [r"trans_spin_loss\.csv", r"line 2", r"column 'gear'", r"a whole number below 2\*\*53"]),
     ("duplicate rows", lambda r: edit_csv(fev(r, "trans_spin_loss.csv"), lambda d: pd.concat([d, d.iloc[[2]]])),
      [r"trans_spin_loss\.csv", r"line 10", r"line 10 repeats line 4"]),
     ("efficiency above 1", lambda r: set_cell(fev(r, "trans_efficiency.csv"), 0, "output_torque_Nm", "1400"),
