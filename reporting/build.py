@@ -22,8 +22,7 @@ import yaml
 from pipeline.calibration import read_calibration
 from reporting import figures as F
 from reporting import verdict as V
-from simulate.results import SINK_TERMS
-from simulate.audit import check_columns
+from simulate.columns import SINK_TERMS, check_columns
 
 TEMPLATES = Path(__file__).with_name("templates")
 ROOT = Path(__file__).resolve().parent.parent

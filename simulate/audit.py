@@ -44,6 +44,7 @@ from simulate import audit_loop as al
 from simulate.audit_loop import (  # noqa: F401  (the audit's names, defined beside the checks)
     ENERGY_INVARIANTS, EPS, INVARIANT_REL_TOL, INVARIANTS, PUMP_SHAFT, PUMP_SHAFTS, RECOMPUTED, REPORTED,
 )
+from simulate.columns import check_columns  # noqa: F401  (audit.csv's check columns)
 from simulate.errors import InputError
 from simulate.scalars import Scalars
 
@@ -265,18 +266,3 @@ def failures(audit: pd.DataFrame) -> list[str]:
         if bad:
             out.append(f"{where}: invariants violated: {', '.join(bad)}")
     return out
-
-
-def check_columns() -> tuple[str, ...]:
-    """The columns :func:`check_table` appends to ``audit.csv``, in order."""
-    cols = []
-    for name in RECOMPUTED:
-        cols += [f"{name}_recompute_diff_J", f"{name}_recompute_tol_J"]
-    cols += ["recompute_ok", "fuel_map_check_g", "fuel_map_check_diff_pct", "fuel_side_closure_pct",
-             "engine_efficiency_pct", "engine_peak_efficiency_pct", "fuel_ok"]
-    for name in INVARIANTS:
-        cols += [f"{name}_steps"] + ([f"{name}_J"] if name in ENERGY_INVARIANTS else [])
-    for name in REPORTED:
-        cols += [f"{name}_steps"] + ([f"{name}_J"] if name == "converter_linearised_creates_energy" else [])
-    cols += ["invariants_ok", "engine_work_sampled_diff_pct", "audit_ok"]
-    return tuple(cols)

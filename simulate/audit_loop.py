@@ -20,7 +20,8 @@ per-phase sums (``CHK_NAMES``), never reading the ledger:
   the energy ones).
 
 The sums are per loop segment; :func:`simulate.audit.check_table` turns them into
-``audit.csv``'s columns. Only numpy and numba here: the loop imports this module.
+``audit.csv``'s columns (their names: :mod:`simulate.columns`). Only numpy and numba here: the
+loop imports this module.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from simulate.columns import ENERGY_INVARIANTS, INVARIANTS, RECOMPUTED, REPORTED  # noqa: F401
 from simulate.stages import RPM_PER_RADPS
 
 EPS = float(np.finfo(np.float64).eps)
@@ -44,40 +46,7 @@ PUMP_SHAFT = "impeller"
 PUMP_SHAFTS = ("transmission_input", "impeller")
 _PUMP_ON_ENGINE = PUMP_SHAFT == "impeller"
 
-#: the ledger terms recomputed, in ``audit.csv`` order
-RECOMPUTED = (
-    "engine_positive_work_J", "engine_motoring_work_J", "accessory_J", "converter_loss_J",
-    "lockup_clutch_loss_J", "shift_clutch_loss_J", "gear_loss_J", "spin_loss_J", "pump_loss_J",
-    "road_load_A_J", "road_load_B_J", "road_load_C_J", "brake_J", "ke_vehicle_J", "ke_engine_J",
-    "ke_impeller_J", "ke_turbine_J",
-)
 N_REC = len(RECOMPUTED)
-#: invariant name -> what it checks (each a count of violating steps in ``audit.csv``)
-INVARIANTS = {
-    "converter_creates_energy": "converter output power above its input power at the table's impeller torque "
-                                "(drive or back-drive)",
-    "gearbox_creates_energy": "gearbox output power above the power reaching the gears",
-    "spin_loss_negative": "spin or pump loss torque below zero",
-    "lockup_clutch_creates_energy": "lockup clutch torque with the slip (dissipation below zero)",
-    "shift_clutch_creates_energy": "oncoming clutch torque with its slip, or an engagement gaining energy",
-    "efficiency_out_of_range": "gear efficiency applied outside (0, 1]",
-    "engine_torque_above_max": "engine torque above engine.nc max_torque_Nm at its speed",
-    "engine_torque_below_motoring": "engine torque below engine.nc motoring_torque_Nm at its speed",
-    "engine_speed_above_cap": "engine speed above its cap, the highest speed of engine.nc",
-    "fuel_during_cut": "map fuel while the fuel is cut",
-}
-#: invariants about energy: each also sums the energy the component created [J]; every invariant
-#: fails the run on any violating step
-ENERGY_INVARIANTS = ("converter_creates_energy", "gearbox_creates_energy", "lockup_clutch_creates_energy",
-                     "shift_clutch_creates_energy")
-#: counted and reported, not failing: steps above the shift strategy's upper engine speed
-#: (``shift_max_engine_speed_rpm``, a controller setting rather than a limit of the engine), and
-#: steps where the converter's impeller torque, linearised to the end-of-step engine speed,
-#: changed sign against the table's so that the applied torques create energy (an artifact of
-#: the linearly implicit engine-speed step, ``simulate.stages.converter_turbine_torque``)
-REPORTED = {"engine_speed_above_shift_limit": "engine speed above shift_max_engine_speed_rpm",
-            "converter_linearised_creates_energy": "converter output power above its input power at the "
-                                                   "linearised (applied) impeller torque"}
 #: counted conditions, in ``CHK_NAMES`` order (the loop's order of evaluation below)
 COUNTED = tuple(INVARIANTS) + tuple(REPORTED)
 #: conditions that also sum the power they create [W · s = J]

@@ -390,7 +390,7 @@ def _invalidate_stale_cache() -> None:
     """
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for name in ("core.py", "stages.py", "audit_loop.py", "shift.py", "lookup.py", "scalars.py", "params.py",
+    for name in ("core.py", "stages.py", "audit_loop.py", "columns.py", "shift.py", "lookup.py", "scalars.py", "params.py",
                  "inputs.py"):
         h.update((here / name).read_bytes())
     digest = h.hexdigest()

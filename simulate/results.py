@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from simulate.columns import SINK_TERMS
 from simulate.errors import InputError, SimulationError
 from simulate.files import atomic_path
 from simulate.params import SimulationParameters
@@ -28,14 +29,6 @@ LITRES_PER_GALLON = 3.785411784
 METRES_PER_MILE = 1609.344
 #: molar masses of CO2 and C [g/mol]
 M_CO2, M_C = 44.0095, 12.011
-
-#: audit terms that are energy sinks of the engine's brake work (all in J)
-SINK_TERMS = (
-    "engine_motoring_work_J", "accessory_J", "converter_loss_J", "lockup_clutch_loss_J",
-    "shift_clutch_loss_J", "gear_loss_J", "spin_loss_J", "pump_loss_J", "road_load_A_J",
-    "road_load_B_J", "road_load_C_J", "brake_J", "ke_vehicle_J", "ke_engine_J",
-    "ke_impeller_J", "ke_turbine_J",
-)
 
 
 @dataclasses.dataclass

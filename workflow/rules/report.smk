@@ -44,7 +44,7 @@ rule report:
                                else []),
         code=code("reporting/build.py", "reporting/figures.py", "reporting/verdict.py",
                   "reporting/templates/report.html.j2", "pipeline/calibration.py", "pipeline/targets.py",
-                  "simulate/audit.py",
+                  "simulate/columns.py",
                   "workflow/scripts/report.py"),
     output:
         html="reports/{vehicle}.html",

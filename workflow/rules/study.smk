@@ -6,7 +6,7 @@ STUDIES = sorted(p.stem for p in Path("studies").glob("*.yaml"))
 SWEEP_CODE = ["simulate/__init__.py", "simulate/sweep.py", "simulate/study_file.py", "simulate/errors.py",
               "simulate/params.py", "simulate/scalars.py", "simulate/inputs.py", "simulate/stages.py",
               "simulate/core.py", "simulate/lookup.py", "simulate/shift.py", "simulate/results.py",
-              "simulate/audit.py", "simulate/audit_loop.py", "simulate/numba_startup.py"]
+              "simulate/audit.py", "simulate/audit_loop.py", "simulate/columns.py", "simulate/numba_startup.py"]
 
 
 def _study(name):
