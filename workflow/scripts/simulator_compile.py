@@ -23,9 +23,9 @@ def main(smk):
     t0 = time.perf_counter()
     part = smk.params.part
     compiled = compile_part(part) if part else [f"simulate.core.loop {compile_core()}"]
-    for c in compiled:
-        logging.getLogger(smk.rule).info("%s", c)
-    logging.getLogger(smk.rule).info("compiled in %.1f s", time.perf_counter() - t0)
+    # the names on the console; their signatures in the stamp
+    logging.getLogger(smk.rule).info("%s compiled in %.1f s", ", ".join(c.split(" ", 1)[0] for c in compiled),
+                                     time.perf_counter() - t0)
     stamp = {"part": part or "loop", "compiled": compiled, "numba": numba.__version__,
              "sources": {p: hashlib.sha256(open(p, "rb").read()).hexdigest() for p in smk.input.code}}
     with atomic_path(smk.output.stamp) as tmp:
