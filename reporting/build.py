@@ -8,6 +8,7 @@ back to one of them.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import subprocess
 from collections.abc import Mapping, Sequence
@@ -258,23 +259,39 @@ def _run_entry(item: tuple[str, Path, pd.DataFrame | None]) -> dict:
     }
 
 
-def run_figures(traces: Mapping[str, Path], measured_traces: Mapping[str, pd.DataFrame] | None,
-                workers: int = 1) -> list[dict]:
-    """The runs' sections in the order of ``traces``, drawn by ``workers`` processes.
+@contextlib.contextmanager
+def drawing_figures(traces: Mapping[str, Path], measured_traces: Mapping[str, pd.DataFrame] | None,
+                    workers: int = 1):
+    """Draw the runs' sections while the ``with`` block runs; yields a function that returns them.
 
-    Drawing is most of the report's time (two figures per run); each figure is
-    drawn whole by one process from the same code and settings, so its PNG
-    bytes do not depend on ``workers``. Workers are forked (the figure modules
-    are already imported); where fork is unavailable the figures are drawn here.
+    Drawing is most of the report's time (two figures per run). With ``workers`` of
+    2 or more, processes draw them, started on entry, so they draw while the
+    caller builds the rest of the page: forked in a process with one thread (the
+    figure modules are already imported); started anew (``spawn``) in one with
+    threads, such as Snakemake's, where a fork may copy a lock another thread
+    holds. Each figure is drawn whole by one process from the same code and
+    settings, so its PNG bytes do not depend on ``workers`` or on how the
+    processes start. The sections come in the order of ``traces``.
     """
     import multiprocessing
+    import threading
 
     items = [(key, Path(path), (measured_traces or {}).get(key)) for key, path in traces.items()]
     n = min(int(workers), len(items))
-    if n < 2 or "fork" not in multiprocessing.get_all_start_methods():
-        return [_run_entry(item) for item in items]
-    with multiprocessing.get_context("fork").Pool(n) as pool:
-        return pool.map(_run_entry, items, chunksize=1)
+    if n < 2:
+        yield lambda: [_run_entry(item) for item in items]
+        return
+    fork = threading.active_count() == 1 and "fork" in multiprocessing.get_all_start_methods()
+    with multiprocessing.get_context("fork" if fork else "spawn").Pool(n) as pool:
+        pending = pool.map_async(_run_entry, items, chunksize=1)
+        yield lambda: pending.get()
+
+
+def run_figures(traces: Mapping[str, Path], measured_traces: Mapping[str, pd.DataFrame] | None,
+                workers: int = 1) -> list[dict]:
+    """The runs' sections in the order of ``traces``, drawn by ``workers`` processes (:func:`drawing_figures`)."""
+    with drawing_figures(traces, measured_traces, workers) as drawn:
+        return drawn()
 
 
 def build_report(
@@ -309,76 +326,79 @@ def build_report(
     validation), ``reference_csv`` is ``derived/<v>/reference_models.csv``
     (optional) and ``test_weight_lb`` the equivalent test weight of each test
     weight [lb], shown beside its name. ``workers`` processes draw the runs' figures
-    (:func:`run_figures`). ``uncertainty_csv`` is
+    (:func:`drawing_figures`). ``uncertainty_csv`` is
     ``reports/<v>/uncertainty.csv`` (optional): the model's 95 % interval per
     phase (error bars in the verdict chart, a sentence where a measurement
     lies outside it) and each input's share of the variance.
     """
-    results = pd.read_csv(results_csv)
-    audit = pd.read_csv(audit_csv)
-    perf = pd.read_csv(performance_csv) if performance_csv and Path(performance_csv).is_file() else None
-    measured_roles = pd.read_csv(measured_csv, keep_default_na=False, na_values=[""]) if measured_csv else None
-    if measured_roles is not None and "fitted_parameters" in measured_roles:
-        measured_roles["fitted_parameters"] = measured_roles["fitted_parameters"].fillna("").astype(str)
-    reference = pd.read_csv(reference_csv) if reference_csv else None
-    unc = pd.read_csv(uncertainty_csv) if uncertainty_csv else None
-    table = V.with_intervals(V.verdict_table(results, measured_roles), unc)
-    ref = V.reference_errors(table, reference)
-    models = list(pd.unique(ref["model"])) if len(ref) else []
-    weights_lb = dict(test_weight_lb or {})
-    rows = verdict_rows(table, band_pct, ref, models, weights_lb)
-    measured = [r for r in rows if r["status"]]
-    within = sum(r["status"] == "within" for r in measured)
-    summary = V.role_summary(table, band_pct)
-    ref_summary = {m: V.role_summary(V.reference_table(table, ref, m), band_pct) for m in models}
-    ref_summary = {m: st for m, st in ref_summary.items() if st["calibration"]["n"] or st["validation"]["n"]}
-    fitted = read_calibration(kit_provenance_yaml)
-    labels = V.label_values(table, ref)
-    label_rows = [{"weight": _weight_name(r.test_weight, weights_lb), "source": r.source, "basis": r.basis,
-                   "city": _fmt(r.city_mpg), "highway": _fmt(r.highway_mpg), "combined": _fmt(r.combined_mpg)}
-                  for r in labels.itertuples()]
+    with drawing_figures(traces, measured_traces, workers) as drawn:  # drawn while the rest is built
+        results = pd.read_csv(results_csv)
+        audit = pd.read_csv(audit_csv)
+        perf = pd.read_csv(performance_csv) if performance_csv and Path(performance_csv).is_file() else None
+        measured_roles = pd.read_csv(measured_csv, keep_default_na=False, na_values=[""]) if measured_csv else None
+        if measured_roles is not None and "fitted_parameters" in measured_roles:
+            measured_roles["fitted_parameters"] = measured_roles["fitted_parameters"].fillna("").astype(str)
+        reference = pd.read_csv(reference_csv) if reference_csv else None
+        unc = pd.read_csv(uncertainty_csv) if uncertainty_csv else None
+        table = V.with_intervals(V.verdict_table(results, measured_roles), unc)
+        ref = V.reference_errors(table, reference)
+        models = list(pd.unique(ref["model"])) if len(ref) else []
+        weights_lb = dict(test_weight_lb or {})
+        rows = verdict_rows(table, band_pct, ref, models, weights_lb)
+        measured = [r for r in rows if r["status"]]
+        within = sum(r["status"] == "within" for r in measured)
+        summary = V.role_summary(table, band_pct)
+        ref_summary = {m: V.role_summary(V.reference_table(table, ref, m), band_pct) for m in models}
+        ref_summary = {m: st for m, st in ref_summary.items() if st["calibration"]["n"] or st["validation"]["n"]}
+        fitted = read_calibration(kit_provenance_yaml)
+        labels = V.label_values(table, ref)
+        label_rows = [{"weight": _weight_name(r.test_weight, weights_lb), "source": r.source, "basis": r.basis,
+                       "city": _fmt(r.city_mpg), "highway": _fmt(r.highway_mpg), "combined": _fmt(r.combined_mpg)}
+                      for r in labels.itertuples()]
 
-    uncertainty = uncertainty_section(unc, weights_lb) if unc is not None else None
+        uncertainty = uncertainty_section(unc, weights_lb) if unc is not None else None
 
-    runs = run_figures(traces, measured_traces, workers)
+        runs = drawn()
 
-    cols, arows, energy = audit_tables(audit)
-    closure = audit["energy_conservation_pct"].to_numpy(float) if "energy_conservation_pct" in audit else np.array([])
-    bar = None
-    whole = audit[audit["phase"].astype(str) == "all"] if "phase" in audit else audit.iloc[0:0]
-    sink_cols = [c for c in SINK_TERMS if c in whole]
-    if len(whole) and sink_cols:
-        lab = [f"{r.test_weight} {r.cycle}" for r in whole.itertuples()]
-        bar = F.png_data_uri(F.energy_bar(whole.assign(label=lab), sink_cols, source="engine_positive_work_J"))
-    kp = kit_provenance(kit_provenance_yaml)
-    reconstructed = {f: {"status": (v or {}).get("status", "not stated"), **(v or {})}
-                     for f, v in kp["files"].items() if (v or {}).get("status") not in ("measured", "published")}
-    figs = []
-    for name, path in figures.items():
-        prov_path = Path(str(path) + ".prov.json")
-        prov = _read_json(prov_path) if prov_path.is_file() else {}
-        figs.append({"name": name, "title": FIGURE_TITLES.get(name, name.replace("_", " ")),
-                     "uri": F.file_data_uri(path), "rule": prov.get("rule", ""),
-                     "function": prov.get("function", ""), "path": Path(path).as_posix(),
-                     "numbers": key_numbers(name, engine_attrs, vehicle_json, tc_attrs)})
+        cols, arows, energy = audit_tables(audit)
+        closure = (audit["energy_conservation_pct"].to_numpy(float) if "energy_conservation_pct" in audit
+                   else np.array([]))
+        bar = None
+        whole = audit[audit["phase"].astype(str) == "all"] if "phase" in audit else audit.iloc[0:0]
+        sink_cols = [c for c in SINK_TERMS if c in whole]
+        if len(whole) and sink_cols:
+            lab = [f"{r.test_weight} {r.cycle}" for r in whole.itertuples()]
+            bar = F.png_data_uri(F.energy_bar(whole.assign(label=lab), sink_cols, source="engine_positive_work_J"))
+        kp = kit_provenance(kit_provenance_yaml)
+        reconstructed = {f: {"status": (v or {}).get("status", "not stated"), **(v or {})}
+                         for f, v in kp["files"].items() if (v or {}).get("status") not in ("measured", "published")}
+        figs = []
+        for name, path in figures.items():
+            prov_path = Path(str(path) + ".prov.json")
+            prov = _read_json(prov_path) if prov_path.is_file() else {}
+            figs.append({"name": name, "title": FIGURE_TITLES.get(name, name.replace("_", " ")),
+                         "uri": F.file_data_uri(path), "rule": prov.get("rule", ""),
+                         "function": prov.get("function", ""), "path": Path(path).as_posix(),
+                         "numbers": key_numbers(name, engine_attrs, vehicle_json, tc_attrs)})
 
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
-                             undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
-    html = env.get_template("report.html.j2").render(
-        vehicle=vehicle, kit_name=kit_name, kit_description=kit_description, version=_git_version(),
-        rows=rows, n_measured=len(measured), n_within=within, band_pct=band_pct, summary=summary,
-        ref_summary=ref_summary, models=models, fitted=fitted, label_rows=label_rows,
-        roles=[("calibration", "Calibration targets: a parameter was fitted to these"),
-               ("validation", "Independent validation: nothing was fitted to these"),
-               ("prediction", "Predictions: not measured")],
-        error_chart=error_chart_uri(table, ref, band_pct, weights_lb), runs=runs,
-        closure_min=float(np.min(closure)) if closure.size else None,
-        closure_max=float(np.max(closure)) if closure.size else None,
-        audit_cols=cols, audit_rows=arows, energy_bar=bar,
-        perf=perf.to_dict("records") if perf is not None else [], perf_cols=list(perf.columns) if perf is not None else [],
-        figures=figs, provenance=provenance_entries(provenance_records), kit_prov=kp, reconstructed=reconstructed,
-        kit_files=kit_check.get("files", {}), sim_parameters=sim_parameters or {}, fmt=_fmt,
-        plausibility_accepted=kit_check.get("plausibility_accepted", []),
-        uncertainty=uncertainty, interval_notes=[r for r in rows if r["interval_note"]],
-    )
-    return html
+        env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
+                                 undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+        html = env.get_template("report.html.j2").render(
+            vehicle=vehicle, kit_name=kit_name, kit_description=kit_description, version=_git_version(),
+            rows=rows, n_measured=len(measured), n_within=within, band_pct=band_pct, summary=summary,
+            ref_summary=ref_summary, models=models, fitted=fitted, label_rows=label_rows,
+            roles=[("calibration", "Calibration targets: a parameter was fitted to these"),
+                   ("validation", "Independent validation: nothing was fitted to these"),
+                   ("prediction", "Predictions: not measured")],
+            error_chart=error_chart_uri(table, ref, band_pct, weights_lb), runs=runs,
+            closure_min=float(np.min(closure)) if closure.size else None,
+            closure_max=float(np.max(closure)) if closure.size else None,
+            audit_cols=cols, audit_rows=arows, energy_bar=bar,
+            perf=perf.to_dict("records") if perf is not None else [],
+            perf_cols=list(perf.columns) if perf is not None else [],
+            figures=figs, provenance=provenance_entries(provenance_records), kit_prov=kp, reconstructed=reconstructed,
+            kit_files=kit_check.get("files", {}), sim_parameters=sim_parameters or {}, fmt=_fmt,
+            plausibility_accepted=kit_check.get("plausibility_accepted", []),
+            uncertainty=uncertainty, interval_notes=[r for r in rows if r["interval_note"]],
+        )
+        return html

@@ -209,3 +209,39 @@ def test_report_shows_the_lab_column_names_and_extra_columns(tmp_path):
     html = build_report(**kw)
     assert "<code>fuel_g_per_s</code> ← lab column <code>FuelFlow</code> [kg/h]" in html
     assert "extra columns kept: <code>lambda_ratio</code>" in html
+
+
+def test_report_drawn_from_a_process_with_threads_is_the_same(tmp_path):
+    """In Snakemake's process (threads running) the workers are started anew, not forked: same page."""
+    import threading
+
+    out = stage_outputs(tmp_path)
+    src = out["traces"]["heavy_udds"]
+    path = tmp_path / "traces" / "light_udds.nc"
+    with xr.open_dataset(src, engine="netcdf4") as ds:
+        ds.load().assign_attrs(title="light_udds").to_netcdf(path, engine="netcdf4")
+    out["traces"]["light_udds"] = path
+    one = build_report(**out, workers=1)
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)  # a second thread, as Snakemake's process has
+    other.start()
+    try:
+        import multiprocessing.pool as mpp
+
+        started = []
+        real = mpp.Pool.__init__
+
+        def spy(self, *a, **k):
+            started.append(k.get("context") or (a[3] if len(a) > 3 else None))
+            real(self, *a, **k)
+
+        mpp.Pool.__init__ = spy
+        try:
+            two = build_report(**out, workers=2)
+        finally:
+            mpp.Pool.__init__ = real
+    finally:
+        stop.set()
+        other.join()
+    assert [c.get_start_method() for c in started] == ["spawn"]
+    assert one == two

@@ -48,12 +48,13 @@ rule report:
                   "workflow/scripts/report.py"),
     output:
         html="reports/{vehicle}.html",
-    # the runs' figures are drawn in parallel (reporting.build.run_figures); bytes do not depend on it
+    # the runs' figures are drawn by worker processes (reporting.build.drawing_figures) while the rest of
+    # the page is built; bytes do not depend on it
     threads: 2
     params:
         band_pct=WORKFLOW_CONFIG.report.band_pct,
         figure_names=REPORT_FIGURES,
     log:
         "logs/{vehicle}/report.log",
-    script:
-        "../scripts/report.py"
+    run:
+        in_process("report", input, output, params, wildcards, log, rule, threads, config)

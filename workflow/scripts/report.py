@@ -9,7 +9,6 @@ from pipeline.kit import load_kit
 from pipeline.provenance import write_text
 from pipeline.readers import read_trace
 from pipeline.targets import kit_trace_targets
-from pipeline.workflow import run
 from reporting.build import build_report
 
 
@@ -57,6 +56,3 @@ def main(smk):
         uncertainty_csv=Path(smk.input.uncertainty[0]) if smk.input.uncertainty else None,
     )
     write_text(smk.output.html, html)
-
-
-run(snakemake, main)  # noqa: F821
