@@ -267,9 +267,10 @@ def drawing_figures(traces: Mapping[str, Path], measured_traces: Mapping[str, pd
     Drawing is most of the report's time (two figures per run). With ``workers`` of
     2 or more, processes draw them, started on entry, so they draw while the
     caller builds the rest of the page: forked in a process with one thread (the
-    figure modules are already imported); started anew (``spawn``) in one with
-    threads, such as Snakemake's, where a fork may copy a lock another thread
-    holds. Each figure is drawn whole by one process from the same code and
+    figure modules are already imported); in one with threads, such as Snakemake's,
+    where a fork may copy a lock another thread holds, forked by a fork server, a
+    process started anew that imports this module once (not the caller's
+    ``__main__``: a ``spawn`` worker would import Snakemake's command line, a second). Each figure is drawn whole by one process from the same code and
     settings, so its PNG bytes do not depend on ``workers`` or on how the
     processes start. The sections come in the order of ``traces``.
     """
@@ -281,8 +282,12 @@ def drawing_figures(traces: Mapping[str, Path], measured_traces: Mapping[str, pd
     if n < 2:
         yield lambda: [_run_entry(item) for item in items]
         return
-    fork = threading.active_count() == 1 and "fork" in multiprocessing.get_all_start_methods()
-    with multiprocessing.get_context("fork" if fork else "spawn").Pool(n) as pool:
+    if threading.active_count() == 1 and "fork" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("fork")
+    else:  # a fork server started anew, with this module imported once, forks the workers
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload([__name__])
+    with ctx.Pool(n) as pool:
         pending = pool.map_async(_run_entry, items, chunksize=1)
         yield lambda: pending.get()
 

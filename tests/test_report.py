@@ -212,7 +212,7 @@ def test_report_shows_the_lab_column_names_and_extra_columns(tmp_path):
 
 
 def test_report_drawn_from_a_process_with_threads_is_the_same(tmp_path):
-    """In Snakemake's process (threads running) the workers are started anew, not forked: same page."""
+    """In Snakemake's process (threads running) a fork server starts the workers, not a fork: same page."""
     import threading
 
     out = stage_outputs(tmp_path)
@@ -243,5 +243,5 @@ def test_report_drawn_from_a_process_with_threads_is_the_same(tmp_path):
     finally:
         stop.set()
         other.join()
-    assert [c.get_start_method() for c in started] == ["spawn"]
+    assert [c.get_start_method() for c in started] == ["forkserver"]
     assert one == two
