@@ -4,8 +4,8 @@
 #   snakemake --config cycles_mirror=../shared/data/cycles ...   to read schedules from a mirror folder
 #
 # Rules are thin: each runs the main() of one script in workflow/scripts/, which calls the pipeline's
-# methods: as a run: job in Snakemake's own process (in_process, the derivations) or as a script: job
-# in a process of its own (the compile, the report, the studies; docs/architecture.md, Snakemake).
+# methods: as a run: job in Snakemake's own process (in_process: the derivations, the simulate job, the
+# report) or as a script: job in a process of its own (the compile, the studies; docs/architecture.md).
 
 configfile: "config/config.yaml"
 
