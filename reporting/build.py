@@ -252,8 +252,8 @@ def _run_entry(item: tuple[str, Path, pd.DataFrame | None]) -> dict:
     return {
         "key": key,
         "title": ds.attrs.get("title", key),
-        "panel": F.png_data_uri(F.trace_panel(ds, ds.attrs.get("title", key), meas)),
-        "hist": F.png_data_uri(F.fuel_histograms(ds, ds.attrs.get("title", key))),
+        "panel": F.png_data_uri(F.trace_panel(ds, ds.attrs.get("title", key), meas), tight=False),
+        "hist": F.png_data_uri(F.fuel_histograms(ds, ds.attrs.get("title", key)), tight=False),
         "has_measured": meas is not None,
         "notes": {k: v for k, v in ds.attrs.items() if k.endswith(("_g", "_pct", "_s"))},
     }
@@ -266,30 +266,82 @@ def drawing_figures(traces: Mapping[str, Path], measured_traces: Mapping[str, pd
 
     Drawing is most of the report's time (two figures per run). With ``workers`` of
     2 or more, processes draw them, started on entry, so they draw while the
-    caller builds the rest of the page: forked in a process with one thread (the
-    figure modules are already imported); in one with threads, such as Snakemake's,
-    where a fork may copy a lock another thread holds, forked by a fork server, a
-    process started anew that imports this module once (not the caller's
-    ``__main__``: a ``spawn`` worker would import Snakemake's command line, a second). Each figure is drawn whole by one process from the same code and
-    settings, so its PNG bytes do not depend on ``workers`` or on how the
-    processes start. The sections come in the order of ``traces``.
+    caller builds the rest of the page:
+
+    - in a process with one thread, forked (the figure modules are already imported);
+    - in one with threads, such as Snakemake's, where a fork may copy a lock another
+      thread holds, ``python -m reporting.runs_worker`` processes, each given every
+      ``workers``-th run. A ``multiprocessing`` worker would import the caller's
+      ``__main__`` (Snakemake's command line) before its work, whether spawned or
+      forked by a fork server.
+
+    Each figure is drawn whole by one process from the same code and settings, so
+    its PNG bytes do not depend on ``workers`` or on how the processes start. The
+    sections come in the order of ``traces``.
     """
     import multiprocessing
     import threading
 
-    items = [(key, Path(path), (measured_traces or {}).get(key)) for key, path in traces.items()]
+    items = [(key, Path(path).resolve(), (measured_traces or {}).get(key)) for key, path in traces.items()]
     n = min(int(workers), len(items))
     if n < 2:
         yield lambda: [_run_entry(item) for item in items]
         return
     if threading.active_count() == 1 and "fork" in multiprocessing.get_all_start_methods():
-        ctx = multiprocessing.get_context("fork")
-    else:  # a fork server started anew, with this module imported once, forks the workers
-        ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload([__name__])
-    with ctx.Pool(n) as pool:
-        pending = pool.map_async(_run_entry, items, chunksize=1)
-        yield lambda: pending.get()
+        with multiprocessing.get_context("fork").Pool(n) as pool:
+            pending = pool.map_async(_run_entry, items, chunksize=1)
+            yield lambda: pending.get()
+        return
+    with _worker_processes(list(enumerate(items)), n) as collect:
+        yield collect
+
+
+@contextlib.contextmanager
+def _worker_processes(indexed: list, n: int):
+    """Start ``n`` ``reporting.runs_worker`` processes on ``indexed`` (every ``n``-th item each);
+    yields a function returning the sections in index order. A worker that fails raises
+    ``RuntimeError`` with its stderr; the others are killed on leaving."""
+    import os
+    import pickle
+    import sys
+    import tempfile
+
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH", "")) if p)
+    procs = []
+    try:
+        for w in range(n):
+            # the work and stderr in files, not pipes: writing the work (measured traces
+            # included) to a pipe would wait for the worker's imports, and a full stderr
+            # pipe would stop the worker
+            with tempfile.TemporaryFile() as work:
+                pickle.dump(indexed[w::n], work, protocol=pickle.HIGHEST_PROTOCOL)
+                work.seek(0)
+                err = tempfile.TemporaryFile()
+                proc = subprocess.Popen([sys.executable, "-m", "reporting.runs_worker"], stdin=work,
+                                        stdout=subprocess.PIPE, stderr=err, env=env)
+            procs.append((proc, err))
+
+        def collect() -> list[dict]:
+            sections = []
+            for proc, err in procs:
+                data = proc.stdout.read()
+                if proc.wait() != 0:
+                    err.seek(0)
+                    tail = err.read().decode(errors="replace")[-4000:]
+                    raise RuntimeError(f"a report figure worker (python -m reporting.runs_worker) exited with "
+                                       f"{proc.returncode}:\n{tail}")
+                sections.extend(pickle.loads(data))
+            return [section for _, section in sorted(sections, key=lambda s: s[0])]
+
+        yield collect
+    finally:
+        for proc, err in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+            proc.stdout.close()
+            err.close()
 
 
 def run_figures(traces: Mapping[str, Path], measured_traces: Mapping[str, pd.DataFrame] | None,

@@ -23,12 +23,28 @@ plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 100, "font.size": 9, "axe
 BAND_PCT = 3.0
 
 
-def png_data_uri(fig) -> str:
-    """Encode a figure as a ``data:image/png;base64,...`` URI and close it."""
+def png_data_uri(fig, *, tight: bool = True) -> str:
+    """Encode a figure as a ``data:image/png;base64,...`` URI and close it.
+
+    ``tight``: crop to what is drawn (matplotlib's ``bbox_inches="tight"``, which draws
+    the figure once more to measure it); a figure that sets its own margins
+    (:func:`_margins_in`) passes ``False``.
+    """
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None}, bbox_inches="tight")
+    fig.savefig(buf, format="png", metadata={"Software": None}, bbox_inches="tight" if tight else None)
     plt.close(fig)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _margins_in(fig, *, left: float, right: float, top: float, bottom: float) -> None:
+    """Fix a figure's margins in inches [in], whatever its size.
+
+    The runs' figures (two per run, most of the report's drawing) set their
+    margins so, instead of being measured and cropped on saving (a second draw
+    of each figure).
+    """
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left=left / w, right=1.0 - right / w, top=1.0 - top / h, bottom=bottom / h)
 
 
 def file_data_uri(path) -> str:
@@ -152,6 +168,7 @@ def trace_panel(ds, title: str, measured: pd.DataFrame | None = None):
     ]
     panels = [p for p in panels if any(_series(ds, v) is not None for v, _ in p[1])]
     fig, axes = plt.subplots(len(panels), 1, figsize=(9.5, 1.45 * len(panels) + 0.6), sharex=True)
+    _margins_in(fig, left=0.85, right=0.15, top=0.3, bottom=0.45)
     axes = np.atleast_1d(axes)
     for ax, (label, series, tests) in zip(axes, panels):
         for var, name in series:
@@ -176,7 +193,11 @@ def trace_panel(ds, title: str, measured: pd.DataFrame | None = None):
             ax.legend(loc="upper right", fontsize=7, ncol=3)
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title)
-    fig.align_ylabels(axes)
+    # the y labels in one column, a fixed distance left of the axes [in]: matplotlib's
+    # align_ylabels measures every tick label of every panel at each draw
+    label_x = -0.62 / (axes[0].get_position().width * fig.get_size_inches()[0])
+    for ax in axes:
+        ax.yaxis.set_label_coords(label_x, 0.5)
     return fig
 
 
@@ -187,6 +208,7 @@ def fuel_histograms(ds, title: str):
     fuel_g = _series(ds, "fuel_g_per_s") * dt
     v = _series(ds, "vehicle_speed_mph")
     fig, (a, b) = plt.subplots(1, 2, figsize=(9.5, 2.6))
+    _margins_in(fig, left=0.7, right=0.15, top=0.55, bottom=0.5)
     vb = np.arange(0, max(10.0, np.nanmax(v)) + 5, 5)
     a.hist(v, bins=vb, weights=fuel_g, color="tab:blue")
     a.set_xlabel("vehicle speed [mph]")

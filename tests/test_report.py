@@ -211,37 +211,55 @@ def test_report_shows_the_lab_column_names_and_extra_columns(tmp_path):
     assert "extra columns kept: <code>lambda_ratio</code>" in html
 
 
-def test_report_drawn_from_a_process_with_threads_is_the_same(tmp_path):
-    """In Snakemake's process (threads running) a fork server starts the workers, not a fork: same page."""
+def _with_a_second_thread(fn):
+    """``fn()`` while a second thread runs, as in Snakemake's process (no fork then)."""
     import threading
 
-    out = stage_outputs(tmp_path)
-    src = out["traces"]["heavy_udds"]
-    path = tmp_path / "traces" / "light_udds.nc"
-    with xr.open_dataset(src, engine="netcdf4") as ds:
-        ds.load().assign_attrs(title="light_udds").to_netcdf(path, engine="netcdf4")
-    out["traces"]["light_udds"] = path
-    one = build_report(**out, workers=1)
     stop = threading.Event()
-    other = threading.Thread(target=stop.wait)  # a second thread, as Snakemake's process has
+    other = threading.Thread(target=stop.wait)
     other.start()
     try:
-        import multiprocessing.pool as mpp
-
-        started = []
-        real = mpp.Pool.__init__
-
-        def spy(self, *a, **k):
-            started.append(k.get("context") or (a[3] if len(a) > 3 else None))
-            real(self, *a, **k)
-
-        mpp.Pool.__init__ = spy
-        try:
-            two = build_report(**out, workers=2)
-        finally:
-            mpp.Pool.__init__ = real
+        return fn()
     finally:
         stop.set()
         other.join()
-    assert [c.get_start_method() for c in started] == ["forkserver"]
+
+
+def test_report_drawn_from_a_process_with_threads_is_the_same(tmp_path, monkeypatch):
+    """In Snakemake's process (threads running) reporting.runs_worker processes draw, not forks: same page."""
+    import multiprocessing.pool as mpp
+    import subprocess
+
+    out = stage_outputs(tmp_path)
+    src = out["traces"]["heavy_udds"]
+    with xr.open_dataset(src, engine="netcdf4") as ds:
+        ds = ds.load()
+    for i, key in enumerate(("light_udds", "light_hwfet"), start=1):  # three runs: two for one worker
+        path = tmp_path / "traces" / f"{key}.nc"
+        ds.assign(speed_mps=ds["speed_mps"] * (1 - 0.1 * i)).assign_attrs(title=key).to_netcdf(path, engine="netcdf4")
+        out["traces"][key] = path
+    one = build_report(**out, workers=1)
+    started, real = [], subprocess.Popen
+
+    def spy(args, *a, **k):
+        started.append(list(args)[1:])
+        return real(args, *a, **k)
+
+    def no_pool(*a, **k):
+        raise AssertionError("a multiprocessing pool in a process with threads")
+
+    monkeypatch.setattr(subprocess, "Popen", spy)
+    monkeypatch.setattr(mpp.Pool, "__init__", no_pool)
+    two = _with_a_second_thread(lambda: build_report(**out, workers=2))
+    assert [a for a in started if "reporting.runs_worker" in a] == [["-m", "reporting.runs_worker"]] * 2
     assert one == two
+
+
+def test_a_failing_figure_worker_names_itself_and_its_error(tmp_path):
+    """A run's figure that cannot be drawn in a worker process raises, with the worker's own error."""
+    out = stage_outputs(tmp_path)
+    bad = tmp_path / "traces" / "light_udds.nc"
+    bad.write_text("not a netCDF file\n")
+    out["traces"]["light_udds"] = bad
+    with pytest.raises(RuntimeError, match=r"(?s)reporting\.runs_worker.*light_udds\.nc"):
+        _with_a_second_thread(lambda: build_report(**out, workers=2))

@@ -42,7 +42,7 @@ rule report:
         # the intervals only when declared (config uncertainty.in_report): they cost minutes, the report seconds
         uncertainty=lambda w: ([f"reports/{w.vehicle}/uncertainty.csv"] if WORKFLOW_CONFIG.uncertainty.in_report
                                else []),
-        code=code("reporting/build.py", "reporting/figures.py", "reporting/verdict.py",
+        code=code("reporting/build.py", "reporting/figures.py", "reporting/verdict.py", "reporting/runs_worker.py",
                   "reporting/templates/report.html.j2", "pipeline/calibration.py", "pipeline/targets.py",
                   "simulate/columns.py",
                   "workflow/scripts/report.py"),

@@ -1,0 +1,33 @@
+"""A process that draws runs' sections for the report (:func:`reporting.build.drawing_figures`).
+
+Started as ``python -m reporting.runs_worker`` by a report running in a process
+with threads (Snakemake's), where forking is unsafe. It reads a pickled list of
+``(index, item)`` from stdin, draws each item with
+:func:`reporting.build._run_entry` and writes the pickled list of
+``(index, section)`` to stdout. Anything else the drawing prints goes to stderr,
+so stdout carries the result only.
+
+Unlike a ``multiprocessing`` worker (spawned, or forked by a fork server), it
+does not import the parent's ``__main__``: in Snakemake's process that is
+Snakemake's command line, 0.5-0.75 s of imports in every worker.
+"""
+
+from __future__ import annotations
+
+import pickle
+import sys
+
+
+def main() -> None:
+    out = sys.stdout.buffer
+    sys.stdout = sys.stderr  # stdout is the result's channel
+    items = pickle.load(sys.stdin.buffer)
+    from reporting.build import _run_entry
+
+    sections = [(i, _run_entry(item)) for i, item in items]
+    pickle.dump(sections, out, protocol=pickle.HIGHEST_PROTOCOL)
+    out.flush()
+
+
+if __name__ == "__main__":
+    main()
