@@ -17,6 +17,7 @@ never leaves a half-written file.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import importlib.metadata
 import json
@@ -97,14 +98,22 @@ def code_version() -> dict[str, Any]:
 
 
 def package_versions() -> dict[str, str]:
-    """Installed versions of the packages the derivations rely on."""
-    out = {}
+    """Installed versions of the packages the derivations rely on (a new dict each call)."""
+    return dict(_package_versions())
+
+
+@functools.cache
+def _package_versions() -> tuple[tuple[str, str], ...]:
+    # read once per process: parsing every package's metadata took about 20 ms a record, and a
+    # job in Snakemake's process writes several; a package is not reinstalled under a running
+    # process, whose imported modules are what ran anyway
+    out = []
     for name in PACKAGES:
         try:
-            out[name] = importlib.metadata.version(name)
+            out.append((name, importlib.metadata.version(name)))
         except importlib.metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
+            out.append((name, "not installed"))
+    return tuple(out)
 
 
 def to_jsonable(obj: Any) -> Any:

@@ -70,3 +70,19 @@ def test_paths_do_not_depend_on_where_the_project_sits(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert provenance.record(output=out, rule="r", function="f", inputs={"raw": outside}
                              )["inputs"]["raw"][0]["path"] == "kit/engine_map.csv"
+
+
+def test_package_versions_are_the_installed_ones_in_every_record(tmp_path):
+    """The versions are read once per process; each record still gets its own copy of them."""
+    import importlib.metadata
+
+    from pipeline.provenance import package_versions
+
+    out = tmp_path / "out.json"
+    out.write_text("{}")
+    first = package_versions()
+    assert first["numpy"] == importlib.metadata.version("numpy") == np.__version__
+    first["numpy"] = "edited by a caller"
+    rec = json.loads(write_provenance(out, rule="r", function="pipeline.x.f", inputs={}, params={}).read_bytes())
+    assert rec["packages"]["numpy"] == np.__version__
+    assert package_versions() == {**first, "numpy": np.__version__}
