@@ -22,6 +22,8 @@ provenance record and a rerun starts clean.
 
 from __future__ import annotations
 
+import atexit
+import gc
 import importlib.util
 import logging
 import signal
@@ -34,6 +36,16 @@ from pathlib import Path
 
 from pipeline.errors import KitError, PipelineError
 from simulate.errors import InputError, SimulationError
+
+
+# At exit, first put every object beyond the cyclic garbage collector's reach (gc.freeze): the
+# interpreter's last collections walk them all otherwise. A process that has imported pandas,
+# matplotlib, numba and xarray holds a few hundred thousand, and Snakemake's exit took 0.40-0.63 s
+# after a build's last job (0.08-0.13 s frozen); a compile job's, about 0.1 s. Every job's outputs
+# are written and closed before it returns, so the cycles' finalizers that no longer run at exit
+# hold nothing of ours. An atexit function runs before those collections (and logging's flush
+# still runs: it is registered earlier, so runs later).
+atexit.register(gc.freeze)
 
 
 class Interrupted(BaseException):

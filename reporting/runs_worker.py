@@ -14,6 +14,7 @@ Snakemake's command line, 0.5-0.75 s of imports in every worker.
 
 from __future__ import annotations
 
+import os
 import pickle
 import sys
 
@@ -27,6 +28,10 @@ def main() -> None:
     sections = [(i, _run_entry(item)) for i, item in items]
     pickle.dump(sections, out, protocol=pickle.HIGHEST_PROTOCOL)
     out.flush()
+    sys.stderr.flush()
+    # done: end as a multiprocessing worker does, without the interpreter's teardown (its last
+    # garbage collections over matplotlib's, pandas' and xarray's objects, 0.1-0.3 s the report waited for)
+    os._exit(0)
 
 
 if __name__ == "__main__":

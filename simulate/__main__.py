@@ -19,12 +19,20 @@ against a reference 16 times finer.
 from __future__ import annotations
 
 import argparse
+import atexit
+import gc
 import os
 import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+# At exit, first put every object beyond the cyclic garbage collector's reach: the interpreter's
+# last collections walk every object numba, numpy and pandas made otherwise, 0.15-0.5 s of a new
+# process running one cycle (0.74-0.99 s against 0.89-1.53 s, four pairs alternated). The run's
+# files are written and closed before; an atexit function runs before those collections.
+atexit.register(gc.freeze)
 
 
 def _derived_dir(args) -> Path:

@@ -91,3 +91,25 @@ def test_an_in_process_failure_names_the_problem_and_leaves_no_output(tmp_path):
     text = (tmp_path / "logs" / "job.log").read_text(encoding="utf-8")
     assert "ERROR demo: somefile.csv: cannot be used" in text and "job time" not in text
     assert not out.exists()
+
+
+def test_a_job_process_and_the_simulator_command_freeze_their_heap_at_exit():
+    """pipeline.workflow and ``python -m simulate`` freeze every object at exit (the last
+    collections then skip them: a faster exit).
+
+    A function registered before the import runs after the workflow's (atexit runs last in,
+    first out) and sees the frozen count; a control process without the import sees none.
+    """
+    import subprocess
+    import sys
+
+    probe = ("import atexit, gc\n"
+             "atexit.register(lambda: print('frozen', gc.get_freeze_count() > 0))\n"
+             "{}\n")
+    seen = {}
+    for name, body in (("workflow", "import pipeline.workflow"), ("simulate", "import simulate.__main__"),
+                       ("control", "import logging")):
+        out = subprocess.run([sys.executable, "-c", probe.format(body)], capture_output=True, text=True,
+                             check=True)
+        seen[name] = out.stdout.strip()
+    assert seen == {"workflow": "frozen True", "simulate": "frozen True", "control": "frozen False"}
