@@ -29,9 +29,9 @@ import time
 from pathlib import Path
 
 # At exit, first put every object beyond the cyclic garbage collector's reach: the interpreter's
-# last collections walk every object numba, numpy and pandas made otherwise, 0.15-0.5 s of a new
-# process running one cycle (0.74-0.99 s against 0.89-1.53 s, four pairs alternated). The run's
-# files are written and closed before; an atexit function runs before those collections.
+# last collections walk every object numba and numpy made otherwise, about 0.13 s of a new process
+# running one UDDS (0.61-0.65 s against 0.74-0.78 s, five pairs alternated). The run's files are
+# written and closed before; an atexit function runs before those collections.
 atexit.register(gc.freeze)
 
 
