@@ -59,7 +59,8 @@ def compile_core() -> str:
 
 #: the loop's callees that are real calls, compiled apart in two groups side by side (rule
 #: simulator_compile_part), before the loop itself: the audit's checks (``check_step``) and the
-#: run's allocation; the run's start, the shift controller's decisions and the trace's rows
+#: run's allocation; the run's start, the shift controller's decisions and the trace's rows; and,
+#: split between the two, the table lookups the loop calls (``simulate.lookup``)
 PARTS = ("audit", "gears")
 
 
@@ -79,9 +80,11 @@ def part_arguments(part: str) -> list[tuple]:
         compiling the loop after these adds no second specialisation of any of them.
     """
     from simulate import audit_loop, core
+    from simulate import lookup as lk
 
     model, sched, _, phase_bounds_s, opts = example_arguments()
     p, x = model.scalars, 0.5
+    a1, a2, a3 = np.zeros(2), np.zeros((2, 2)), np.zeros((2, 2, 2))
     if part == "audit":
         chk, prev = audit_loop.new_state(phase_bounds_s.shape[0] - 1)
         p_audit = audit_loop.AuditScalars(*(getattr(p, f) for f in audit_loop.AuditScalars._fields))
@@ -89,14 +92,17 @@ def part_arguments(part: str) -> list[tuple]:
         # ratio, the step's ten torques, forces, efficiency, stiffness, fuel torque and map fuel, cut, step
         step = (chk, prev, 0, p_audit, *core._NO_REFERENCE, True, False, x, x, x, x, x, x, x, (x,) * 10,
                 x, x, x, x, x, x, False, x)
+        # and the table lookups the loop itself calls, half here and half in "gears"
         return [(audit_loop.new_state, (1,)), (audit_loop.audit_scalars, (p,)), (audit_loop.check_step, step),
-                (core.allocate, (x, phase_bounds_s, opts))]
+                (core.allocate, (x, phase_bounds_s, opts)),
+                (lk.at3, (a3, 1, 1, x, 1, x)), (lk.slope, (a1, a1, 1, x))]
     if part == "gears":
         # a trace row: time, target, speeds (v, engine, turbine, engine [rad/s]), gear, three torques,
         # locked, fuels (map, total, cumulative), command, maximum, brake, line pressure, distance, cut, demand
         row = (np.zeros((2, 2)), 0, x, x, x, x, x, x, 1, x, x, x, True, x, x, x, x, x, x, x, x, False, x)
         return [(core.initial_state, (model, p, opts, False, sched)),
-                (core.decide_gear, (model, p, 1, x, x, x, x, x, x, x)), (core.record, row)]
+                (core.decide_gear, (model, p, 1, x, x, x, x, x, x, x)), (core.record, row),
+                (lk.interp1_row_near, (a2, a2, a1, 1, x, 1)), (lk.locate_near, (a1, 1, x, 1))]
     raise ValueError(f"no compile part {part!r}: one of {', '.join(PARTS)}")
 
 

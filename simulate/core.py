@@ -271,7 +271,9 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     flare_t0, p_filt, lu_sign, tr_prev, eff_prev, ph = -1e30, p.accessory_load_W, 1.0, 1.0, 0.95, 0
     tgt1 = drv1 = target_mps(sched, sched_dt, 0.0)  # the view's ends are the schedule's
     p_audit, (r_n, r_t, r_fuel, r_tmax, r_tmot) = al.audit_scalars(p), ref
-    ie = jt = ic = i_lp = i_pp = j_pe = i_sp = j_sn = j_pn = i_en = j_et = 0  # each axis's last cell, walked from
+    # each axis's last cell, walked from; an int64 from the start (a literal 0 had numba compile each
+    # lookup twice, for the literal's type and for int64: half a second of the loop's compile)
+    ie = jt = ic = i_lp = i_pp = j_pe = i_sp = j_sn = j_pn = i_en = j_et = np.int64(0)
     for k in range(n_steps):
         t = k * dt
         while ph < n_ph - 1 and t >= phase_bounds_s[ph + 1] - 1e-9:

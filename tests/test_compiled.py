@@ -131,6 +131,27 @@ def test_the_loop_compiled_after_its_parts_loads_every_part_from_the_cache(tmp_p
     assert all(hits >= 1 and misses == 0 for hits, misses in counts.values()), counts
 
 
+def test_the_loop_job_compiles_the_loop_and_nothing_else(tmp_path):
+    """After the parts, the loop's process writes one function to numba's cache: the loop.
+
+    numba's cache debugging prints each function it compiles and saves; a callee the
+    parts missed (a table lookup, or a second specialisation of one for another argument
+    type, such as the literal 0 an index started from) is compiled in the loop's job, on
+    the compile's longest path.
+    """
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    parts = "from simulate import compiled\nfor part in compiled.PARTS:\n    compiled.compile_part(part)\n"
+    r = subprocess.run([sys.executable, "-c", parts], cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    r = subprocess.run([sys.executable, "-c", "from simulate import compiled\ncompiled.compile_core()\n"], cwd=ROOT,
+                       env={**env, "NUMBA_DEBUG_CACHE": "1"}, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    saved = sorted({Path(ln.split("data saved to ", 1)[1].strip().strip("'")).name.split("-")[0]
+                    for ln in (r.stdout + r.stderr).splitlines() if "data saved to " in ln})
+    assert saved == ["core.loop"], saved
+
+
 def test_the_rules_compile_the_parts_compiled_names():
     """workflow/rules/simulate.smk's COMPILE_PARTS are simulate.compiled.PARTS (the rule file cannot import it)."""
     text = (ROOT / "workflow" / "rules" / "simulate.smk").read_text(encoding="utf-8")
