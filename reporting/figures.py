@@ -8,6 +8,7 @@ is written, so the same data give the same bytes.
 from __future__ import annotations
 
 import base64
+import functools
 import io
 
 import matplotlib
@@ -17,12 +18,29 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 100, "font.size": 9, "axes.grid": True,
-                     "grid.alpha": 0.3, "svg.hashsalt": "teardown", "path.simplify": True})
+#: the report's figure style. It is applied around each figure's making and its saving
+#: (:func:`styled`, ``plt.rc_context``), never to matplotlib's global settings: in Snakemake's
+#: process the kit's own figures (``pipeline.figures``) are drawn too, and their bytes must not
+#: depend on whether a report was drawn in that process before them
+STYLE = {"figure.dpi": 100, "savefig.dpi": 100, "font.size": 9, "axes.grid": True,
+         "grid.alpha": 0.3, "svg.hashsalt": "teardown", "path.simplify": True}
+
+
+def styled(fn):
+    """Run ``fn`` under :data:`STYLE`: a figure function, or the saving of one (``savefig.dpi``
+    and ``path.simplify`` are read when the figure is drawn)."""
+
+    @functools.wraps(fn)
+    def with_style(*args, **kwargs):
+        with plt.rc_context(STYLE):
+            return fn(*args, **kwargs)
+
+    return with_style
 
 BAND_PCT = 3.0
 
 
+@styled
 def png_data_uri(fig, *, tight: bool = True) -> str:
     """Encode a figure as a ``data:image/png;base64,...`` URI and close it.
 
@@ -53,6 +71,7 @@ def file_data_uri(path) -> str:
         return "data:image/png;base64," + base64.b64encode(f.read()).decode("ascii")
 
 
+@styled
 def error_chart(rows: pd.DataFrame, band_pct: float = BAND_PCT):
     """Model error against measured mpg per phase, with the ±band; calibration targets apart.
 
@@ -109,6 +128,7 @@ def error_chart(rows: pd.DataFrame, band_pct: float = BAND_PCT):
 MPS_TO_MPH = 3600.0 / 1609.344
 
 
+@styled
 def sensitivity_chart(labels, shares: pd.DataFrame):
     """Each phase's mpg variance split by input: one stacked bar per phase (shares sum to 1).
 
@@ -147,6 +167,7 @@ def _series(ds, name):
     return None
 
 
+@styled
 def trace_panel(ds, title: str, measured: pd.DataFrame | None = None):
     """Speed, engine speed, gear, converter slip, torque, fuel rate and cumulative fuel over time.
 
@@ -201,6 +222,7 @@ def trace_panel(ds, title: str, measured: pd.DataFrame | None = None):
     return fig
 
 
+@styled
 def fuel_histograms(ds, title: str):
     """Where the fuel goes: by vehicle speed bin and by cycle-time bin [g]."""
     t = ds["time_s"].values
@@ -222,6 +244,7 @@ def fuel_histograms(ds, title: str):
     return fig
 
 
+@styled
 def energy_bar(table: pd.DataFrame, sinks: list[str], source: str | None = None,
                title: str = "Where the engine's brake work goes, per run"):
     """Stacked bar of the energy sinks per run [MJ], with the source marked.

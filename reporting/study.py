@@ -20,6 +20,7 @@ from simulate.study_file import FACTORS
 TEMPLATES = Path(__file__).with_name("templates")
 
 
+@F.styled
 def factor_figure(results: pd.DataFrame, factor: str):
     cycles = list(dict.fromkeys(results["cycle"]))
     fig, axes = plt.subplots(1, len(cycles), figsize=(2.6 * len(cycles) + 0.8, 2.6), squeeze=False)

@@ -81,3 +81,40 @@ def test_fuel_histograms_draw_inside_their_margins(scale):
             assert ax.title.get_window_extent(renderer).y1 <= top.y0, ax.get_title()
     finally:
         F.plt.close(fig)
+
+
+def test_report_figures_leave_matplotlib_settings_alone():
+    """Importing the report's figures and drawing one changes no global matplotlib setting.
+
+    In Snakemake's process the kit's figures (pipeline.figures, matplotlib's defaults) are
+    drawn beside the report's; a style set globally would change their bytes after a report
+    had run in that process. A new process, so the module is imported for the first time.
+    """
+    import subprocess
+    import sys
+
+    code = (
+        "import json, matplotlib\n"
+        "matplotlib.use('Agg')\n"
+        "before = {k: repr(v) for k, v in matplotlib.rcParams.items()}\n"
+        "import numpy as np, xarray as xr\n"
+        "from reporting import figures as F\n"
+        "t = np.arange(0.0, 60.0, 0.1)\n"
+        "ds = xr.Dataset({k: ('time', np.sin(t) + 1) for k in ('speed_mps', 'engine_speed_rpm', 'fuel_g_per_s')})\n"
+        "ds['time_s'] = ('time', t)\n"
+        "F.png_data_uri(F.trace_panel(ds, 'run'), tight=False)\n"
+        "after = {k: repr(v) for k, v in matplotlib.rcParams.items()}\n"
+        "print(json.dumps(sorted(k for k in before if before[k] != after[k])))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_report_figures_are_made_and_saved_in_the_report_style():
+    """The style (9 pt text, against matplotlib's 10) reaches the figure: its labels, and the tick
+    labels it draws on saving (new ticks copy the first tick's, made with the axes)."""
+    fig = F.trace_panel(_trace(1.0), "run")
+    assert fig.axes[-1].xaxis.label.get_fontsize() == F.STYLE["font.size"]
+    F.png_data_uri(fig, tight=False)
+    drawn = [t for ax in fig.axes for t in ax.get_yticklabels() if t.get_text()]
+    assert drawn and {t.get_fontsize() for t in drawn} == {F.STYLE["font.size"]}
