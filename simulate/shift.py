@@ -74,6 +74,31 @@ def max_power_gear(ratio, p, e_n, e_tmax, speed_mps, gear=-1, slip_rpm=0.0, rise
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def gear_point(ratio, p, e_n, e_tmax, gear, speed_mps, engine_power_W):
+    """What gear ``gear`` (0-based) would ask of the engine at ``speed_mps`` and ``engine_power_W``.
+
+    Returns
+    -------
+    tuple
+        Engine speed [rpm] (:func:`gear_engine_speed_rpm`), torque asked :math:`P/\\omega` [Nm]
+        (0 at standstill with no power asked, infinite with power), the max-torque curve there [Nm],
+        and the engine-speed cell ``(i, f)`` (:func:`simulate.lookup.locate`), which serves the fuel map too.
+    """
+    n = gear_engine_speed_rpm(ratio, p, gear, speed_mps)
+    w = n / RPM_PER_RADPS
+    tq = engine_power_W / w if w > 0.0 else (0.0 if engine_power_W <= 0.0 else math.inf)
+    i_n, f_n = locate(e_n, e_n.shape[0], n)
+    return n, tq, at(e_tmax, i_n, f_n), i_n, f_n
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def gear_fuel(e_t, e_fuel, i_n, f_n, torque_Nm):
+    """Map fuel [g/s] at the engine-speed cell ``(i_n, f_n)`` of :func:`gear_point` and ``torque_Nm``."""
+    j_t, f_t = locate(e_t, e_t.shape[0], torque_Nm)
+    return at2(e_fuel, i_n, f_n, j_t, f_t)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps,
                     engine_power_W, time_in_gear_s, slip_rpm=0.0, rise_rpm=0.0):
     """Least-fuel gear for the engine power asked, within speed and torque-reserve limits and the kit's shift lines.
@@ -111,7 +136,7 @@ def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p
     :math:`P/\\omega_g \\le (1 - r) T_{max}(n_g)`, with reserve :math:`r`
     raised by the reserve hysteresis for gears other than the present one.
     Among the feasible gears the one with least :math:`\\dot m_f(n_g, P/\\omega_g)`
-    wins (:func:`least_fuel_gear`). Then, as a transmission controller does:
+    wins. Then, as a transmission controller does:
 
     * **kick-down**: a present gear unable to deliver the power, or to deliver it
       with the reserve, is left at once for that gear, downwards by as many gears
@@ -129,10 +154,67 @@ def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p
       an upshift and the downshift that undoes it. Gears without a curve in the table
       are not bounded by it.
 
+    Evaluation order (the result is that of :func:`alphashift_every_gear`, which evaluates every
+    gear first; ``tests/test_shift_controller.py`` compares the two over a grid of decisions): the
+    present gear is evaluated first. Above its speed limit it is left at once. Able to deliver with
+    the reserve and within the limits, it is kept without looking at any other gear while the
+    minimum time in gear runs (no kick-down, no limit, and a fuel-motivated shift waits); after it,
+    only the next gear up and down can be shifted to, each only if its fuel saving and its line
+    allow, so when neither does the gear is kept. Anything else (a kick-down, a gear below the limit,
+    a neighbour that would be chosen) evaluates every gear. The decision, every
+    ``decision_interval_s``, was a fifth of the step loop's time with every gear evaluated at each.
+
     References
     ----------
     SAE 2015-01-1140, Benchmarking and Modeling of a Conventional Mid-Size Car Using ALPHA
     (the parametric strategy; the car's up- and downshift lines measured at fixed pedal).
+    """
+    ng = int(p.n_gears)
+    base = p.torque_reserve
+    n, tq, t_max, i_n, f_n = gear_point(ratio, p, e_n, e_tmax, gear, speed_mps, engine_power_W)
+    if n + slip_rpm + rise_rpm > p.shift_max_engine_speed_rpm:
+        return min(gear + 1, ng - 1)
+    settled = tq <= t_max and tq <= (1.0 - base) * t_max and not (gear > 0 and n < p.shift_min_engine_speed_rpm)
+    if settled and time_in_gear_s < p.min_time_in_gear_s:
+        return gear
+    if settled:
+        keep = (1.0 - p.fuel_hysteresis) * gear_fuel(e_t, e_fuel, i_n, f_n, tq)
+        up = gear + 1 < ng and neighbour_saves(ratio, p, e_n, e_t, e_fuel, e_tmax, gear + 1, speed_mps,
+                                               engine_power_W, slip_rpm, keep)
+        down = gear > 0 and neighbour_saves(ratio, p, e_n, e_t, e_fuel, e_tmax, gear - 1, speed_mps,
+                                            engine_power_W, slip_rpm, keep)
+        v_mph = speed_mps / MPH_TO_MPS
+        pedal = pedal_from_power_pct(p, engine_power_W)
+        up = up and (sd_len[gear + 1] <= 0 or v_mph >= interp1_row(sd_p, sd_v, sd_len, gear + 1, pedal))
+        down = down and (su_len[gear - 1] <= 0 or v_mph <= interp1_row(su_p, su_v, su_len, gear - 1, pedal))
+        if not (up or down):
+            return gear
+    return alphashift_every_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear,
+                                 speed_mps, engine_power_W, time_in_gear_s, slip_rpm, rise_rpm)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def neighbour_saves(ratio, p, e_n, e_t, e_fuel, e_tmax, j, speed_mps, engine_power_W, slip_rpm, keep_fuel):
+    """Whether gear ``j``, next to the present one, is a candidate burning less than ``keep_fuel`` [g/s].
+
+    A candidate as :func:`alphashift_every_gear` counts one for a fuel-motivated shift: within the
+    engine-speed limits (the present slip added), able to deliver with the reserve plus its hysteresis.
+    """
+    n, tq, t_max, i_n, f_n = gear_point(ratio, p, e_n, e_tmax, j, speed_mps, engine_power_W)
+    if n + slip_rpm > p.shift_max_engine_speed_rpm or (j > 0 and n < p.shift_min_engine_speed_rpm):
+        return False
+    if not (tq <= t_max and tq <= (1.0 - (p.torque_reserve + p.torque_reserve_hysteresis)) * t_max):
+        return False
+    return gear_fuel(e_t, e_fuel, i_n, f_n, tq) < keep_fuel
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def alphashift_every_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps,
+                          engine_power_W, time_in_gear_s, slip_rpm=0.0, rise_rpm=0.0):
+    """:func:`alphashift_gear` by its definition: every gear evaluated, then the decision.
+
+    Called by :func:`alphashift_gear` for the decisions its shortcuts do not settle; the reference
+    its shortcuts are tested against.
     """
     ng = int(p.n_gears)
     base = p.torque_reserve
@@ -148,11 +230,7 @@ def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p
     fuel_up = math.inf
     fuel_down = math.inf
     for j in range(ng):
-        n = gear_engine_speed_rpm(ratio, p, j, speed_mps)
-        w = n / RPM_PER_RADPS
-        tq = engine_power_W / w if w > 0.0 else (0.0 if engine_power_W <= 0.0 else math.inf)
-        i_n, f_n = locate(e_n, e_n.shape[0], n)  # serves the max-torque curve and the fuel map
-        t_max = at(e_tmax, i_n, f_n)
+        n, tq, t_max, i_n, f_n = gear_point(ratio, p, e_n, e_tmax, j, speed_mps, engine_power_W)
         if j == gear:
             cur_able = tq <= t_max
             cur_reserve = tq <= (1.0 - base) * t_max
@@ -164,8 +242,7 @@ def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p
             continue
         if tq > t_max:
             continue
-        j_t, f_t = locate(e_t, e_t.shape[0], tq)
-        f = at2(e_fuel, i_n, f_n, j_t, f_t)
+        f = gear_fuel(e_t, e_fuel, i_n, f_n, tq)
         if j == gear:
             cur_fuel = f
         if f < able_fuel:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from numba import njit
 
 import simfixtures as fx
 from datapaths import CYCLES_MIRROR
@@ -17,7 +18,7 @@ from simulate import core, diagnostics as dg, inputs, results
 from simulate.inputs import MPH_TO_MPS
 from simulate.lookup import interp1, interp1_row
 from simulate.params import SimulationParameters
-from simulate.shift import RPM_PER_RADPS, pedal_from_power_pct
+from simulate.shift import RPM_PER_RADPS, alphashift_every_gear, alphashift_gear, pedal_from_power_pct
 from simulate.stages import driver_view_mps
 
 #: the speed a car can gain or lose between two controller decisions (0.1 s at up to 4 m/s²,
@@ -209,3 +210,61 @@ def test_a_reserve_kick_down_comes_below_the_kits_downshift_line(runs):
             assert s["speed_mph"] <= line + DECISION_SLACK_MPH, (name, s, line)
             checked += 1
     assert checked >= 1
+
+
+@njit(cache=False)
+def _decisions(shortcut, p, m, speeds, powers, times, slips, rises):
+    """Every (gear, speed, power, time in gear, slip, rise) of the grid, decided by ``alphashift_gear``
+    (``shortcut``) or by ``alphashift_every_gear``: the gears chosen, in the grid's order."""
+    out = np.empty(int(p.n_gears) * speeds.size * powers.size * times.size * slips.size * rises.size, np.int64)
+    k = 0
+    for g in range(int(p.n_gears)):
+        for v in speeds:
+            for pw in powers:
+                for tg in times:
+                    for sl in slips:
+                        for ri in rises:
+                            if shortcut:
+                                out[k] = alphashift_gear(m.ratio, p, m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.su_p, m.su_v,
+                                                         m.su_len, m.sd_p, m.sd_v, m.sd_len, g, v, pw, tg, sl, ri)
+                            else:
+                                out[k] = alphashift_every_gear(m.ratio, p, m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.su_p,
+                                                               m.su_v, m.su_len, m.sd_p, m.sd_v, m.sd_len, g, v, pw,
+                                                               tg, sl, ri)
+                            k += 1
+    return out
+
+
+@pytest.mark.parametrize("params, fuel", [
+    ({}, "fixture"),
+    ({"alphashift": {"min_time_in_gear_s": 0.0, "hysteresis_pct": 0.0, "torque_reserve_hysteresis_pct": 0.0}},
+     "fixture"),
+    ({"alphashift": {"min_engine_speed_factor": 1.01}}, "falling with speed"),
+], ids=["defaults", "no-hysteresis", "fuel-falling-with-speed"])
+def test_alphashift_shortcuts_decide_as_every_gear_evaluated(derived_dir, params, fuel):
+    """``alphashift_gear`` settles most decisions from the present gear and its neighbours; over a grid
+    of decisions (every gear; 0-45 m/s; 0 to 1.3x rated power; time in gear either side of the minimum;
+    with and without slip and expected rise) it picks what the strategy's definition picks, every gear
+    evaluated first (``alphashift_every_gear``). The grid reaches each kind of answer: kept, one up, one
+    down, a skip kick-down. On the fixture's map a lower gear never saves fuel, so a fuel-motivated
+    downshift is reached with a map whose fuel at a given power falls with engine speed
+    (``T n (1.5 - n / n_max)``, a made-up map for this test)."""
+    model, p = _model(derived_dir, **params)
+    if fuel == "falling with speed":
+        n, t = model.e_n[:, None], model.e_t[None, :]
+        model = model._replace(e_fuel=np.ascontiguousarray(np.maximum(t, 0.0) * n * 1e-5 * (1.5 - n / n.max())))
+    sc = model.scalars
+    speeds = np.linspace(0.0, 45.0, 451)
+    powers = np.concatenate([[0.0], np.geomspace(500.0, 1.3 * sc.rated_power_W, 40)])
+    t_min = sc.min_time_in_gear_s
+    times = np.array(sorted({0.0, max(t_min - 0.05, 0.0), t_min, t_min + 5.0}))
+    slips, rises = np.array([0.0, 400.0]), np.array([0.0, 600.0])
+    fast = _decisions(True, sc, model, speeds, powers, times, slips, rises)
+    full = _decisions(False, sc, model, speeds, powers, times, slips, rises)
+    differ = np.flatnonzero(fast != full)
+    assert differ.size == 0, f"{differ.size} of {full.size} decisions differ, first at grid index {differ[0]}"
+    gear = np.repeat(np.arange(int(sc.n_gears)), full.size // int(sc.n_gears))
+    moves = full - gear
+    for name, hit in {"kept": moves == 0, "one up": moves == 1, "one down": moves == -1,
+                      "skip kick-down": moves <= -2}.items():
+        assert hit.sum() >= 50, f"the grid has {hit.sum()} decisions of kind {name!r}: too few to test it"
