@@ -73,7 +73,7 @@ def max_power_gear(ratio, p, e_n, e_tmax, speed_mps, gear=-1, slip_rpm=0.0, rise
     return best
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def gear_point(ratio, p, e_n, e_tmax, gear, speed_mps, engine_power_W):
     """What gear ``gear`` (0-based) would ask of the engine at ``speed_mps`` and ``engine_power_W``.
 
@@ -83,6 +83,15 @@ def gear_point(ratio, p, e_n, e_tmax, gear, speed_mps, engine_power_W):
         Engine speed [rpm] (:func:`gear_engine_speed_rpm`), torque asked :math:`P/\\omega` [Nm]
         (0 at standstill with no power asked, infinite with power), the max-torque curve there [Nm],
         and the engine-speed cell ``(i, f)`` (:func:`simulate.lookup.locate`), which serves the fuel map too.
+
+    Notes
+    -----
+    This, :func:`gear_fuel`, :func:`neighbour_saves` and :func:`alphashift_every_gear` are plain
+    compiled functions without reference counting (``_nrt=False``, as :func:`choose_gear`, which they
+    are part of), not inlined by numba, as :mod:`simulate.lookup`'s are: numba types each once rather
+    than at each call site. Compiling :func:`choose_gear` took 4.6 s with all four inlined and 2.3 s
+    without (1.9 s before they existed), on the path of a cold build; the four cycles' bare runs took
+    about 1.5 % longer without.
     """
     n = gear_engine_speed_rpm(ratio, p, gear, speed_mps)
     w = n / RPM_PER_RADPS
@@ -91,7 +100,7 @@ def gear_point(ratio, p, e_n, e_tmax, gear, speed_mps, engine_power_W):
     return n, tq, at(e_tmax, i_n, f_n), i_n, f_n
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def gear_fuel(e_t, e_fuel, i_n, f_n, torque_Nm):
     """Map fuel [g/s] at the engine-speed cell ``(i_n, f_n)`` of :func:`gear_point` and ``torque_Nm``."""
     j_t, f_t = locate(e_t, e_t.shape[0], torque_Nm)
@@ -193,7 +202,7 @@ def alphashift_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p
                                  speed_mps, engine_power_W, time_in_gear_s, slip_rpm, rise_rpm)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def neighbour_saves(ratio, p, e_n, e_t, e_fuel, e_tmax, j, speed_mps, engine_power_W, slip_rpm, keep_fuel):
     """Whether gear ``j``, next to the present one, is a candidate burning less than ``keep_fuel`` [g/s].
 
@@ -208,7 +217,7 @@ def neighbour_saves(ratio, p, e_n, e_t, e_fuel, e_tmax, j, speed_mps, engine_pow
     return gear_fuel(e_t, e_fuel, i_n, f_n, tq) < keep_fuel
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def alphashift_every_gear(ratio, p, e_n, e_t, e_fuel, e_tmax, su_p, su_v, su_len, sd_p, sd_v, sd_len, gear, speed_mps,
                           engine_power_W, time_in_gear_s, slip_rpm=0.0, rise_rpm=0.0):
     """:func:`alphashift_gear` by its definition: every gear evaluated, then the decision.
