@@ -260,6 +260,63 @@ PARAMETERS: tuple[Param, ...] = (
 
 P = table(PARAMETERS)
 
+#: The same car with other gearboxes (``python -m kitgen.synthetic --variant 10-speed``): the rows that
+#: change, each a value per gear where synth8's row has one; every other row is synth8's. They exist so
+#: that a test can ask, against a known truth, whether anything in the pipeline or the simulator assumes
+#: a gear count (``tests/test_synthetic_e2e.py``). Each has its own noise seed.
+VARIANTS: dict[str, tuple[Param, ...]] = {
+    "5-speed": (
+        _p("gear_ratios", [3.90, 2.30, 1.45, 1.00, 0.75], "-", "a 5-speed automatic, 5.2 ratio spread, 4th direct"),
+        _p("final_drive_ratio", 3.60, "-", "a shorter final drive for the wider steps"),
+        _p("gear_drag_Nm_per_krpm", [0.50, 0.40, 0.32, 0.04, 0.28], "Nm", "open-clutch drag; 4th (direct) almost none"),
+        _p("mesh_efficiency", [0.958, 0.966, 0.972, 0.985, 0.976], "-", "direct 4th best"),
+        _p("trans_max_input_speed_rpm", [3800, 4600, 4600, 4600, 4600], "rpm", "1st not tested at high speed"),
+        _p("spin_max_input_speed_rpm", [3000, 3500, 4000, 5000, 5000], "rpm", "spin-loss sweep top speed by gear"),
+        _p("line_pressure_base_bar", [9.0, 7.0, 5.5, 5.0, 4.0], "bar", "pressure at 0 Nm per gear"),
+        _p("line_pressure_slope_bar_per_Nm", [0.032, 0.024, 0.016, 0.028, 0.010], "bar/Nm",
+           "rise with engine torque per gear"),
+        _p("upshift_speed_pedal100_rpm", [6200.0, 6100.0, 5800.0, 5000.0], "rpm",
+           "full-pedal upshift engine speed per gear pair 1-2..4-5"),
+        _p("seed", 555, "-", "the 5-speed variant's own noise"),
+    ),
+    "10-speed": (
+        _p("gear_ratios", [4.70, 2.99, 2.15, 1.80, 1.52, 1.28, 1.00, 0.85, 0.69, 0.64], "-",
+           "a 10-speed automatic, 7.3 ratio spread, 7th direct, close top ratios"),
+        _p("final_drive_ratio", 3.07, "-", "final drive of a 10-speed transaxle"),
+        _p("gear_drag_Nm_per_krpm", [0.50, 0.45, 0.42, 0.38, 0.33, 0.28, 0.04, 0.26, 0.28, 0.30], "Nm",
+           "open-clutch drag; 7th (direct) almost none"),
+        _p("mesh_efficiency", [0.958, 0.962, 0.966, 0.969, 0.972, 0.976, 0.985, 0.980, 0.976, 0.972], "-",
+           "direct 7th best"),
+        _p("trans_max_input_speed_rpm", [3800] + [4600] * 9, "rpm", "1st not tested at high speed"),
+        _p("spin_max_input_speed_rpm", [3000, 3500, 4000, 4500] + [5000] * 6, "rpm", "spin-loss sweep top speed by gear"),
+        _p("line_pressure_base_bar", [9.5, 7.5, 6.5, 6.0, 5.0, 4.5, 5.5, 4.0, 3.8, 3.6], "bar",
+           "pressure at 0 Nm per gear"),
+        _p("line_pressure_slope_bar_per_Nm", [0.034, 0.028, 0.024, 0.020, 0.015, 0.012, 0.030, 0.010, 0.009, 0.008],
+           "bar/Nm", "rise with engine torque per gear"),
+        _p("upshift_speed_pedal100_rpm", [6300.0, 6250.0, 6200.0, 6100.0, 6000.0, 5800.0, 5400.0, 4800.0, 4200.0],
+           "rpm", "full-pedal upshift engine speed per gear pair 1-2..9-10"),
+        _p("seed", 101010, "-", "the 10-speed variant's own noise"),
+    ),
+}
+
+
+def variant_parameters(variant: str | None = None) -> tuple[Param, ...]:
+    """The parameter table of synth8 (``None``) or of one of its :data:`VARIANTS`, rows in synth8's order."""
+    if variant is None:
+        return PARAMETERS
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown synth8 variant {variant!r}; known: {', '.join(VARIANTS)}")
+    over = {r.name: r for r in VARIANTS[variant]}
+    unknown = set(over) - {r.name for r in PARAMETERS}
+    if unknown:
+        raise ValueError(f"variant {variant!r} sets parameters synth8 does not have: {sorted(unknown)}")
+    return tuple(over.get(r.name, r) for r in PARAMETERS)
+
+
+def variant(name: str | None = None) -> dict:
+    """Parameter values by name of synth8 (``None``) or of one of its :data:`VARIANTS` (a new dict)."""
+    return table(variant_parameters(name))
+
 
 def params() -> dict:
     """The parameter values by name (a copy)."""
@@ -649,7 +706,8 @@ def render_vehicle_yaml(p=P) -> str:
         "# generated from (kitgen/synthetic.py); written by `python -m kitgen.synthetic`, do not edit.",
         "# There is no test_results.csv: the car was never measured.",
         f"name: {p['vehicle_name']}",
-        "description: synthetic compact sedan, 1.8 L NA I4, 8-speed automatic, SI road load, no measured results",
+        f"description: synthetic compact sedan, 1.8 L NA I4, {len(p['gear_ratios'])}-speed automatic, SI road load, "
+        "no measured results",
         "engine:",
         f"  displacement_L: {_q(p['displacement_L'], 'the synthetic engine')}",
         f"  idle_speed_rpm: {_q(p['idle_speed_rpm'], 'warm idle in drive')}",
@@ -666,7 +724,7 @@ def render_vehicle_yaml(p=P) -> str:
         f"  backdrive_k_gain: {_q(BACKDRIVE_K_GAIN, 'back-drive K per mirrored drive K (the study method)')}",
         f"  coupling_k_multiple: {_q(COUPLING_K_MULTIPLE, 'K at SR 1 per highest drive K (the study method)')}",
         "transmission:",
-        f"  gear_ratios: {_q(p['gear_ratios'], '8-speed automatic')}",
+        f"  gear_ratios: {_q(p['gear_ratios'], str(len(p['gear_ratios'])) + '-speed automatic')}",
         f"  final_drive_ratio: {_q(p['final_drive_ratio'], 'final drive')}",
         "tire:",
         f"  size: {_q(p['tire_size'], 'compact car tire (rolling radius from the size)')}",
@@ -696,8 +754,8 @@ def render_vehicle_yaml(p=P) -> str:
     return "\n".join(lines) + "\n"
 
 
-def render_provenance(p=P) -> str:
-    """The kit's ``provenance.yaml``: every file synthetic, and the parameter table."""
+def render_provenance(p=P, rows: tuple[Param, ...] = PARAMETERS) -> str:
+    """The kit's ``provenance.yaml``: every file synthetic, and the parameter table ``rows``."""
     lines = ["# Provenance of the synth8 kit: every file is synthetic (no measurement of any real car).",
              "# Written by `python -m kitgen.synthetic` from the parameter table in kitgen/synthetic.py; do not edit.",
              "# test_results.csv is absent on purpose: the car has no measured fuel economy.",
@@ -706,7 +764,7 @@ def render_provenance(p=P) -> str:
         lines.append(f"  {name}: {{status: synthetic, generator: \"kitgen.synthetic\", "
                      f"notice: {json.dumps(NOTICES[name])}}}")
     lines.append("parameters:")
-    lines += ["  - " + yaml_row(row) for row in PARAMETERS]
+    lines += ["  - " + yaml_row(row) for row in rows]
     lines.append("calibration: []")
     return "\n".join(lines) + "\n"
 
@@ -736,8 +794,8 @@ def summary(p=P) -> dict:
     }
 
 
-def render_readme(p=P) -> str:
-    """The kit's README: what the car is, its key truth numbers and the parameter table."""
+def render_readme(p=P, rows: tuple[Param, ...] = PARAMETERS) -> str:
+    """The kit's README: what the car is, its key truth numbers and the parameter table ``rows``."""
     s = summary(p)
     return (
         "# synth8: a fully synthetic kit whose truth is known\n\n"
@@ -755,7 +813,7 @@ def render_readme(p=P) -> str:
         f"{p['idle_speed_rpm']:.0f} rpm at {s['idle_fuel_map_g_per_s']:.4f} g/s (map fuel)\n"
         f"* inertia: {s['total_inertia_kgm2']} kg m2 engine plus impeller; converter "
         f"{s['tc_inertia_kgm2']:.5f} kg m2; engine alone {s['engine_inertia_kgm2']:.5f} kg m2\n"
-        f"* transmission: 8 speeds {p['gear_ratios']}, final drive {p['final_drive_ratio']}\n"
+        f"* transmission: {len(p['gear_ratios'])} speeds {p['gear_ratios']}, final drive {p['final_drive_ratio']}\n"
         f"* converter: stall K {p['tc_stall_k']} rpm/sqrt(Nm), stall torque ratio {p['tc_stall_torque_ratio']}\n"
         f"* tire {p['tire_size']}, rolling radius {s['rolling_radius_m']:.4f} m\n"
         f"* road load (SI) A {p['target_A_N']} N, B {p['target_B_N_per_mps']} N/(m/s), "
@@ -763,12 +821,23 @@ def render_readme(p=P) -> str:
         f"{p['road_load_offset_A_N']} N and {p['road_load_offset_B_N_per_mps']} N/(m/s)\n"
         f"* accessories: {p['electrical_load_W']} W electrical, alternator {p['alternator_efficiency']}, "
         f"{p['mechanical_accessory_W']} W mechanical; fuel meter reads {p['fuel_meter_ratio']} of the bag fuel\n\n"
-        "## Parameter table\n\n" + markdown_table(PARAMETERS)
+        "## Parameter table\n\n" + markdown_table(rows)
     )
 
 
-def generate(root: str | Path = ".", p=P) -> list[Path]:
+def generate(root: str | Path = ".", p: dict | None = None, *, variant: str | None = None) -> list[Path]:
     """Write the whole kit under ``root``: ``raw/fev/synth8/*``, ``raw/epa/synth8/*``.
+
+    Parameters
+    ----------
+    root : path
+        The folder ``raw/`` is written under.
+    p : dict, optional
+        Parameter values (default: the table of ``variant``); a copy of the table with another
+        ``seed`` writes the same car with other test-cell noise.
+    variant : str, optional
+        One of :data:`VARIANTS` (default: synth8 itself); its table is the one the kit's
+        provenance and README list.
 
     Returns
     -------
@@ -776,14 +845,16 @@ def generate(root: str | Path = ".", p=P) -> list[Path]:
         The files written (each atomically).
     """
     root = Path(root)
+    rows = variant_parameters(variant)
+    p = table(rows) if p is None else p
     written = []
     for name, (lab, gen, formats) in KIT_FILES.items():
         path = root / "raw" / lab / VEHICLE / name
         write_text(path, files.to_csv_text(gen(p), formats))
         written.append(path)
     epa = root / "raw" / "epa" / VEHICLE
-    for name, text in (("vehicle.yaml", render_vehicle_yaml(p)), ("provenance.yaml", render_provenance(p)),
-                       ("README.md", render_readme(p))):
+    for name, text in (("vehicle.yaml", render_vehicle_yaml(p)), ("provenance.yaml", render_provenance(p, rows)),
+                       ("README.md", render_readme(p, rows))):
         write_text(epa / name, text)
         written.append(epa / name)
     return written
@@ -798,8 +869,10 @@ def main(argv: list[str] | None = None) -> int:
                                      description="Write the fully synthetic kit synth8 (raw/fev and raw/epa).")
     parser.add_argument("--out", type=Path, default=REPO_ROOT,
                         help="root folder to write raw/... under (default: the repository root)")
+    parser.add_argument("--variant", choices=list(VARIANTS), default=None,
+                        help="the same car with another gearbox (kitgen.synthetic.VARIANTS; default: synth8 itself)")
     args = parser.parse_args(argv)
-    for path in generate(args.out):
+    for path in generate(args.out, variant=args.variant):
         print(path)
     return 0
 

@@ -320,8 +320,11 @@ def vehicle_json(p: dict | None = None) -> dict:
     }
 
 
-def write_truth(folder: str | Path, p: dict | None = None) -> list[Path]:
+def write_truth(folder: str | Path, p: dict | None = None, *, variant: str | None = None) -> list[Path]:
     """Write the four true model inputs into ``folder``, each with its provenance record.
+
+    ``p`` is the parameter table (default: that of ``variant``, one of
+    :data:`kitgen.synthetic.VARIANTS`, or synth8's).
 
     Returns
     -------
@@ -329,6 +332,7 @@ def write_truth(folder: str | Path, p: dict | None = None) -> list[Path]:
         ``engine.nc``, ``transmission.nc``, ``torque_converter.nc``, ``vehicle.json``.
     """
     folder = Path(folder)
+    p = syn.variant(variant) if p is None and variant is not None else p
     items = (("engine.nc", engine_dataset), ("transmission.nc", transmission_dataset),
              ("torque_converter.nc", converter_dataset))
     written = []
@@ -351,7 +355,8 @@ def write_truth(folder: str | Path, p: dict | None = None) -> list[Path]:
     ]}
     for path, fn in zip(written, [f for _, f in items] + [vehicle_json]):
         write_provenance(path, rule="kitgen.truth", function=f"kitgen.truth.{fn.__name__}",
-                         inputs={"generator": GENERATOR}, params={"vehicle": syn.VEHICLE},
+                         inputs={"generator": GENERATOR},
+                         params={"vehicle": syn.VEHICLE, **({"variant": variant} if variant else {})},
                          events=events.get(path.name, ()),
                          sources={"all": "synthetic: kitgen/synthetic.py PARAMETERS (the truth itself)"})
     return written
@@ -363,8 +368,10 @@ def main(argv: list[str] | None = None) -> int:
                                      description="Write the synth8 kit's true model inputs (derived-file format).")
     parser.add_argument("out", type=Path, help="folder to write engine.nc, transmission.nc, "
                                                "torque_converter.nc and vehicle.json into")
+    parser.add_argument("--variant", choices=list(syn.VARIANTS), default=None,
+                        help="the truth of one of kitgen.synthetic.VARIANTS (default: synth8 itself)")
     args = parser.parse_args(argv)
-    for path in write_truth(args.out):
+    for path in write_truth(args.out, variant=args.variant):
         print(path)
     return 0
 

@@ -1,9 +1,12 @@
-"""End to end on the synthetic kit synth8: the real workflow recovers the known truth.
+"""End to end on the synthetic kit synth8 and its gearbox variants: the real workflow recovers the known truth.
 
 The kit (``raw/*/synth8``, written by ``kitgen/synthetic.py``) was generated
 from known models; ``kitgen/truth.py`` writes those models in the derived
-files' format. One module-scoped fixture copies the project into a temporary
-folder and runs the real Snakemake workflow for synth8 there (derived inputs,
+files' format. The same car with a 5-speed and with a 10-speed gearbox
+(``kitgen.synthetic.VARIANTS``, written over synth8's files in the copy) is
+checked the same way, against its own truth, so that nothing may assume a gear
+count. One module-scoped fixture per kit copies the project into a temporary
+folder and runs the real Snakemake workflow for the kit there (derived inputs,
 ``reports/synth8/results.csv`` and the report); the tests compare the derived
 inputs with the truth and the simulated fuel economy on each (the simulator's
 Python API, run in the copy on both input folders with identical settings).
@@ -23,6 +26,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -53,11 +57,35 @@ def _copy_project(dest: Path) -> None:
         shutil.copytree(ROOT / "raw" / lab / VEHICLE, dest / "raw" / lab / VEHICLE)
 
 
-@pytest.fixture(scope="module")
-def project(tmp_path_factory, cycles_mirror):
-    """A temporary copy of the project with synth8 built by the real workflow, plus its truth."""
-    root = tmp_path_factory.mktemp("synth8_project")
+#: the kits built, each against its own truth: synth8 and the same car with other gearboxes
+#: (``kitgen.synthetic.VARIANTS``), so that nothing may assume a gear count; gears each must have
+KITS = {"synth8": (None, 8), "5-speed": ("5-speed", 5), "10-speed": ("10-speed", 10)}
+
+
+class Built(NamedTuple):
+    """One kit built by the real workflow in a project copy: the copy's root, the kit's parameter
+    table (its truth) and the name of the variant (``None``: synth8 itself)."""
+
+    root: Path
+    p: dict
+    variant: str | None
+
+
+@pytest.fixture(scope="module", params=list(KITS))
+def project(request, tmp_path_factory, cycles_mirror):
+    """A temporary copy of the project with one kit built by the real workflow, plus its truth."""
+    from kitgen import synthetic as syn
+
+    variant, n_gears = KITS[request.param]
+    root = tmp_path_factory.mktemp(f"{request.param}_project")
     _copy_project(root)
+    pick = [] if variant is None else ["--variant", variant]
+    if variant is not None:  # the variant's kit, by the copy's own kitgen, over the copy's synth8 files
+        proc = subprocess.run([sys.executable, "-m", "kitgen.synthetic", "--out", ".", *pick], cwd=root,
+                              capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 0, proc.stderr[-4000:]
+    p = syn.variant(variant)
+    assert len(p["gear_ratios"]) == n_gears
     snakemake = Path(sys.executable).with_name("snakemake")
     targets = [f"derived/{VEHICLE}/{d}" for d in DERIVED]
     targets += [f"reports/{VEHICLE}/results.csv", f"reports/{VEHICLE}.html"]
@@ -67,10 +95,10 @@ def project(tmp_path_factory, cycles_mirror):
     if proc.returncode != 0:
         pytest.fail(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-6000:]}")
     # the truth, written by the copy's own kitgen (python -m kitgen.truth)
-    proc = subprocess.run([sys.executable, "-m", "kitgen.truth", "truth"], cwd=root, capture_output=True, text=True,
-                          timeout=120)
+    proc = subprocess.run([sys.executable, "-m", "kitgen.truth", "truth", *pick], cwd=root, capture_output=True,
+                          text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-4000:]
-    return root
+    return Built(root, p, variant)
 
 
 def _json(path: Path) -> dict:
@@ -78,17 +106,26 @@ def _json(path: Path) -> dict:
 
 
 def test_workflow_wrote_every_input(project):
-    """The real workflow built every derived input, the results table and the report for synth8."""
+    """The real workflow built every derived input, the results table and the report for the kit;
+    the gearbox, line-pressure law and shift table derived have every gear of the kit (its table)."""
+    root, p = project.root, project.p
     for d in DERIVED:
-        assert (project / "derived" / VEHICLE / d).is_file(), d
-        assert (project / "derived" / VEHICLE / (d + ".prov.json")).is_file(), d
-    res = pd.read_csv(project / "reports" / VEHICLE / "results.csv")
+        assert (root / "derived" / VEHICLE / d).is_file(), d
+        assert (root / "derived" / VEHICLE / (d + ".prov.json")).is_file(), d
+    with xr.open_dataset(root / "derived" / VEHICLE / "transmission.nc", engine="netcdf4") as ds:
+        assert ds["gear"].values.tolist() == list(range(1, len(p["gear_ratios"]) + 1))
+    veh = _json(root / "derived" / VEHICLE / "vehicle.json")
+    n = len(p["gear_ratios"])
+    assert sorted((g for g in veh["line_pressure"] if g.isdigit()), key=int) == [str(g) for g in range(1, n + 1)]
+    assert sorted(veh["shift_table"]["up"], key=int) == [str(g) for g in range(1, n)]
+    assert sorted(veh["shift_table"]["down"], key=int) == [str(g) for g in range(2, n + 1)]
+    res = pd.read_csv(root / "reports" / VEHICLE / "results.csv")
     assert sorted(res["cycle"].unique()) == ["hwfet", "la92", "udds", "us06"]
     # no measured results in the kit: the measured columns are empty, the simulated ones are not
     assert res["mpg_avg"].isna().all()
     assert res["mpg"].gt(0).all()
     # ... and the report copes with a kit that has no measurements
-    page = (project / "reports" / f"{VEHICLE}.html").read_text(encoding="utf-8")
+    page = (root / "reports" / f"{VEHICLE}.html").read_text(encoding="utf-8")
     assert "Synthetic compact sedan synth8" in page
 
 
@@ -98,11 +135,9 @@ def test_inertia_recovered(project):
     Truth: ``total_inertia_kgm2`` 0.165 kg·m²; engine alone 0.165 − 0.62 · 0.25 · 10.2 · 0.1225²
     = 0.14128 kg·m² (kitgen.synthetic).
     """
-    from kitgen import synthetic as syn
-
-    got = _json(project / "derived" / VEHICLE / "parts" / "inertia.json")["inertia"]
-    truth = _json(project / "truth" / "vehicle.json")["inertia"]
-    assert got["total_kgm2"] == pytest.approx(syn.P["total_inertia_kgm2"], rel=0.03)
+    got = _json(project.root / "derived" / VEHICLE / "parts" / "inertia.json")["inertia"]
+    truth = _json(project.root / "truth" / "vehicle.json")["inertia"]
+    assert got["total_kgm2"] == pytest.approx(project.p["total_inertia_kgm2"], rel=0.03)
     assert got["engine_kgm2"] == pytest.approx(truth["engine_kgm2"], rel=0.03)
 
 
@@ -123,14 +158,14 @@ def test_fuel_map_recovered(project):
     from kitgen import engine_model as em
     from kitgen import synthetic as syn
 
-    p = syn.P
+    p = project.p
     pts = _held_out_points(p)
     assert len(pts) > 80
-    with xr.open_dataset(project / "derived" / VEHICLE / "engine.nc", engine="netcdf4") as ds:
+    with xr.open_dataset(project.root / "derived" / VEHICLE / "engine.nc", engine="netcdf4") as ds:
         interp = RegularGridInterpolator((ds["speed_rpm"].values, ds["torque_Nm"].values),
                                          ds["fuel_g_per_s"].values)
         got = interp(pts)
-    truth = em.fuel_rate_g_per_s(syn.engine_parameters(), pts[:, 0], pts[:, 1]) \
+    truth = em.fuel_rate_g_per_s(syn.engine_parameters(p), pts[:, 0], pts[:, 1]) \
         * p["map_fuel"]["lhv_MJ_per_kg"] / p["vehicle_fuel"]["lhv_MJ_per_kg"]
     rel = got / truth - 1.0
     rms = float(np.sqrt(np.mean(rel**2)))
@@ -153,8 +188,8 @@ def test_gear_efficiency_recovered(project):
     """
     from kitgen import synthetic as syn
 
-    p = syn.P
-    with xr.open_dataset(project / "derived" / VEHICLE / "transmission.nc", engine="netcdf4") as ds:
+    p = project.p
+    with xr.open_dataset(project.root / "derived" / VEHICLE / "transmission.nc", engine="netcdf4") as ds:
         speeds = ds["input_speed_rpm"].values
         torques = ds["input_torque_Nm"].values
         for g in ds["gear"].values:
@@ -164,9 +199,9 @@ def test_gear_efficiency_recovered(project):
                 tested = ds["gear_efficiency_extrapolated"].sel(gear=g, oil_temp_C=th).values == 0
                 tested &= torques[None, :] > 0
                 assert tested.sum() > 10, (g, th)
-                truth = float(syn.gear_efficiency_truth(int(g), float(th)))
+                truth = float(syn.gear_efficiency_truth(int(g), float(th), p))
                 # the larger spin loss of the two tested pressures: the conservative T_g
-                spin = syn.spin_loss_truth_Nm(int(g), float(th), max(p["line_pressures_bar"]), speeds)
+                spin = syn.spin_loss_truth_Nm(int(g), float(th), max(p["line_pressures_bar"]), speeds, p)
                 t_g = np.maximum(torques[None, :] - spin[:, None], 1e-9)
                 t_out = t_g * truth * ratio
                 sigma = truth * np.sqrt(
@@ -192,13 +227,13 @@ def test_converter_k_recovered(project):
     """
     from kitgen import synthetic as syn
 
-    p = syn.P
-    with xr.open_dataset(project / "derived" / VEHICLE / "torque_converter.nc", engine="netcdf4") as ds:
+    p = project.p
+    with xr.open_dataset(project.root / "derived" / VEHICLE / "torque_converter.nc", engine="netcdf4") as ds:
         tested = ds["tested"].values == 1
         sr = ds["speed_ratio"].values[tested]
         k = ds["k_factor"].values[tested]
     assert sr.size > 20
-    k_true = syn.k_factor_truth(sr)
+    k_true = syn.k_factor_truth(sr, p)
     t_in = (p["tc_input_speed_rpm"] / k_true) ** 2
     sigma = 0.5 * (p["noise_tc_torque_Nm"] + p["noise_tc_torque_rel"] * t_in) / t_in
     rel = np.abs(k / k_true - 1.0)
@@ -210,20 +245,19 @@ def test_converter_k_recovered(project):
 
 def test_road_load_offsets_recovered(project):
     """Coastdown offsets within 0.3 N on A and 0.05 N/(m/s) on B of the truth (3.40 N, 0.550 N/(m/s))."""
-    from kitgen import synthetic as syn
-
-    rl = _json(project / "derived" / VEHICLE / "parts" / "road_load.json")["road_load"]["etw"]
-    assert rl["offset_N"][0] == pytest.approx(syn.P["road_load_offset_A_N"], abs=0.3)
-    assert rl["offset_N"][1] == pytest.approx(syn.P["road_load_offset_B_N_per_mps"], abs=0.05)
+    p = project.p
+    rl = _json(project.root / "derived" / VEHICLE / "parts" / "road_load.json")["road_load"]["etw"]
+    assert rl["offset_N"][0] == pytest.approx(p["road_load_offset_A_N"], abs=0.3)
+    assert rl["offset_N"][1] == pytest.approx(p["road_load_offset_B_N_per_mps"], abs=0.05)
     # the SI targets went through unchanged
     assert rl["target_N"] == pytest.approx([118.6, 1.42, 0.392], rel=1e-12)
 
 
 def test_accessory_and_meter_recovered(project):
     """Electrical load within 1 % of the true 420 W; fuel-meter ratio within 0.1 % of 0.978."""
-    acc = _json(project / "derived" / VEHICLE / "parts" / "accessories.json")["accessories"]
+    acc = _json(project.root / "derived" / VEHICLE / "parts" / "accessories.json")["accessories"]
     assert acc["electrical_W"] == pytest.approx(420.0, rel=0.01)
-    meter = _json(project / "derived" / VEHICLE / "parts" / "fuel_meter.json")
+    meter = _json(project.root / "derived" / VEHICLE / "parts" / "fuel_meter.json")
     assert meter["fuel_meter_ratio"] == pytest.approx(0.978, rel=0.001)
 
 
@@ -257,12 +291,13 @@ def test_mpg_with_derived_inputs_matches_truth(project):
 
     Also checks the workflow's own results.csv is the derived-input run (same code, same inputs).
     """
-    derived = _simulate(project / "derived" / VEHICLE, project)
-    truth = _simulate(project / "truth", project)
+    root = project.root
+    derived = _simulate(root / "derived" / VEHICLE, root)
+    truth = _simulate(root / "truth", root)
     err = 100.0 * (derived / truth - 1.0)
     table = pd.DataFrame({"mpg_derived": derived, "mpg_truth": truth, "error_pct": err})
-    print("\n" + table.to_string(float_format=lambda x: f"{x:.3f}"))
-    res = pd.read_csv(project / "reports" / VEHICLE / "results.csv")
+    print(f"\n{project.variant or VEHICLE}\n" + table.to_string(float_format=lambda x: f"{x:.3f}"))
+    res = pd.read_csv(root / "reports" / VEHICLE / "results.csv")
     wf = res.groupby("cycle")[["distance_mi", "fuel_gal"]].sum().sort_index()
     assert (wf["distance_mi"] / wf["fuel_gal"]).to_numpy() == pytest.approx(derived.to_numpy(), rel=1e-9)
     assert np.abs(err).max() <= 0.5, f"mpg with derived inputs off the truth:\n{table}"
@@ -270,14 +305,15 @@ def test_mpg_with_derived_inputs_matches_truth(project):
 
 def test_derive_nominal_equals_the_workflow(project, tmp_path):
     """pipeline.uncertainty.derive_nominal (the rules' calls, no Snakemake) makes what the workflow made."""
-    sys.path.insert(0, str(project))
+    root = project.root
+    sys.path.insert(0, str(root))
     from pipeline import uncertainty as unc
     from pipeline.kit import load_kit
     from pipeline.workflow_config import DEFAULTS
 
-    kit = load_kit(VEHICLE, root=project)
+    kit = load_kit(VEHICLE, root=root)
     out = unc.derive_nominal(kit, tmp_path / "nominal", unc.derivation_context(DEFAULTS, kit))
-    built = project / "derived" / VEHICLE
+    built = root / "derived" / VEHICLE
     for name in ("engine.nc", "transmission.nc", "torque_converter.nc"):
         with xr.open_dataset(out / name) as a, xr.open_dataset(built / name) as b:
             for v in b.data_vars:
@@ -288,15 +324,16 @@ def test_derive_nominal_equals_the_workflow(project, tmp_path):
 
 def test_uncertainty_rules_and_report(project, cycles_mirror):
     """The uncertainty jobs of the real workflow (a few replicates), and the report that shows them."""
+    root = project.root
     snakemake = Path(sys.executable).with_name("snakemake")
     small = "uncertainty={replicates: 4, replicates_per_input: 2, batch_size: 2, in_report: true}"
     proc = subprocess.run([str(snakemake), f"reports/{VEHICLE}.html", "--cores", "2", "--config",
-                           f"cycles_mirror={cycles_mirror}", small], cwd=project, capture_output=True, text=True,
+                           f"cycles_mirror={cycles_mirror}", small], cwd=root, capture_output=True, text=True,
                           timeout=900)
     if proc.returncode != 0:
         pytest.fail(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-6000:]}")
-    u = pd.read_csv(project / "reports" / VEHICLE / "uncertainty.csv")
-    res = pd.read_csv(project / "reports" / VEHICLE / "results.csv")
+    u = pd.read_csv(root / "reports" / VEHICLE / "uncertainty.csv")
+    res = pd.read_csv(root / "reports" / VEHICLE / "results.csv")
     assert len(u) == len(res)
     assert (u["n_replicates"] == 4).all()
     shares = u[[c for c in u.columns if c.startswith("share_")]].sum(axis=1)
@@ -305,7 +342,7 @@ def test_uncertainty_rules_and_report(project, cycles_mirror):
     # tests/test_uncertainty.py: twice issue 8's 0.5 % between derived and true inputs)
     assert (u["mpg_hi95"] > u["mpg_lo95"]).all()
     assert (u["bias_pct"].abs() < 1.0).all()
-    html = (project / "reports" / f"{VEHICLE}.html").read_text(encoding="utf-8")
+    html = (root / "reports" / f"{VEHICLE}.html").read_text(encoding="utf-8")
     assert 'id="uncertainty"' in html and "uncertainty-row" in html
     # the nominal results did not move: the uncertainty jobs write only their own files
-    assert (project / "derived" / VEHICLE / "uncertainty" / "joint" / "0001.csv").is_file()
+    assert (root / "derived" / VEHICLE / "uncertainty" / "joint" / "0001.csv").is_file()

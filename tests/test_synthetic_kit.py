@@ -51,6 +51,46 @@ def test_regeneration_is_byte_identical(tmp_path):
     assert not changed, f"regenerated files differ from the committed kit: {changed}"
 
 
+@pytest.mark.parametrize("variant, n_gears", [("5-speed", 5), ("10-speed", 10)])
+def test_variant_kit_validates_and_lists_its_own_table(tmp_path, variant, n_gears):
+    """``python -m kitgen.synthetic --variant V`` writes a kit that ``pipeline check`` accepts, with V's gears
+    in ``vehicle.yaml`` and V's rows (not synth8's) in ``provenance.yaml``; rows V does not set stay synth8's."""
+    from kitgen import synthetic as syn
+
+    proc = subprocess.run([sys.executable, "-m", "kitgen.synthetic", "--out", str(tmp_path), "--variant", variant],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "pipeline", "check", VEHICLE, "--root", str(tmp_path)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert f"{VEHICLE}: kit is valid" in proc.stdout
+    epa = tmp_path / "raw" / "epa" / VEHICLE
+    gears = yaml.safe_load((epa / "vehicle.yaml").read_text())["transmission"]["gear_ratios"]["value"]
+    assert len(gears) == n_gears
+    rows = {r["name"]: r["value"] for r in yaml.safe_load((epa / "provenance.yaml").read_text())["parameters"]}
+    p = syn.variant(variant)
+    assert rows["gear_ratios"] == p["gear_ratios"] != syn.P["gear_ratios"]
+    set_here = {r.name for r in syn.VARIANTS[variant]}
+    assert {k for k in syn.P if p[k] != syn.P[k]} == set_here
+    for name in ("gear_ratios", "mesh_efficiency", "gear_drag_Nm_per_krpm", "line_pressure_base_bar",
+                 "line_pressure_slope_bar_per_Nm", "trans_max_input_speed_rpm", "spin_max_input_speed_rpm"):
+        assert len(p[name]) == n_gears, name
+    assert len(p["upshift_speed_pedal100_rpm"]) == n_gears - 1
+
+
+def test_variants_refuse_unknown_names():
+    """An unknown variant, or a variant row synth8 does not have, is refused by name."""
+    from kitgen import synthetic as syn
+
+    with pytest.raises(ValueError, match="unknown synth8 variant '7-speed'"):
+        syn.variant("7-speed")
+    bad = {"x": (syn._p("gear_ratioz", [1.0], "-", "a typo"),)}
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(syn, "VARIANTS", bad)
+        with pytest.raises(ValueError, match="gear_ratioz"):
+            syn.variant("x")
+
+
 def test_kit_is_small():
     """The committed kit stays a few hundred kB (issue 8)."""
     assert sum(len(b) for b in _kit_files(ROOT).values()) < 400_000
