@@ -250,15 +250,16 @@ def test_road_load_offsets_recovered(project):
     assert rl["offset_N"][0] == pytest.approx(p["road_load_offset_A_N"], abs=0.3)
     assert rl["offset_N"][1] == pytest.approx(p["road_load_offset_B_N_per_mps"], abs=0.05)
     # the SI targets went through unchanged
-    assert rl["target_N"] == pytest.approx([118.6, 1.42, 0.392], rel=1e-12)
+    assert rl["target_N"] == pytest.approx([p["target_A_N"], p["target_B_N_per_mps"], p["target_C_N_per_mps2"]],
+                                           rel=1e-12)
 
 
 def test_accessory_and_meter_recovered(project):
     """Electrical load within 1 % of the true 420 W; fuel-meter ratio within 0.1 % of 0.978."""
     acc = _json(project.root / "derived" / VEHICLE / "parts" / "accessories.json")["accessories"]
-    assert acc["electrical_W"] == pytest.approx(420.0, rel=0.01)
+    assert acc["electrical_W"] == pytest.approx(project.p["electrical_load_W"], rel=0.01)
     meter = _json(project.root / "derived" / VEHICLE / "parts" / "fuel_meter.json")
-    assert meter["fuel_meter_ratio"] == pytest.approx(0.978, rel=0.001)
+    assert meter["fuel_meter_ratio"] == pytest.approx(project.p["fuel_meter_ratio"], rel=0.001)
 
 
 #: runs in the project copy (cwd on sys.path), so the simulator code is the one the workflow ran
