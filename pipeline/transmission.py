@@ -304,10 +304,12 @@ def spin_loss_table(
             out[gi, ti] = grid
             ext_s = (speed < smin) | (speed > smax)
             ext_p = (pres < tested_p.min()) | (pres > tested_p.max())
+            in_pressure = ("straight line in pressure beyond the tested pressures" if tested_p.size >= 2 else
+                           "held constant in pressure (one tested pressure: the stand gives no pressure dependence)")
             events.append(Event(
                 "extrapolated", f"spin loss gear {g}, {th:g} °C",
                 f"tested {smin:g} to {smax:g} rpm at {', '.join(f'{p:g}' for p in tested_p)} bar; tangent-line "
-                "extension in speed beyond the tested speeds, straight line in pressure beyond the tested pressures",
+                f"extension in speed beyond the tested speeds, {in_pressure}",
                 {"tested_speed_rpm": [smin, smax], "tested_pressure_bar": tested_p,
                  "extrapolated_speed_rpm": [float(v) for v in speed[ext_s]],
                  "extrapolated_pressure_bar": [float(v) for v in pres[ext_p]]}))

@@ -114,6 +114,29 @@ def test_spin_loss_linear_in_pressure_beyond_tests(tables):
         assert float(got) == pytest.approx(float(spin_true(2, 90.0, p, 2000.0)), abs=0.05)
 
 
+def test_one_tested_pressure_is_held_constant_and_said_so():
+    """A stand that ran the spin loss at one line pressure only (10 bar): the table is that pressure's
+    loss at every pressure of the grid (the documented choice: no pressure dependence can be derived),
+    and each spin-loss event says it was held constant rather than extended along a line."""
+    e, s = stand()
+    s1 = s.loc[s["line_pressure_bar"] == 10.0]
+    ds, _, events = transmission_tables(e, s1, RATIOS, FD, pressure_range_bar=(3.0, 16.0), **TABLES)
+    for p in (3.0, 10.0, 16.0):
+        got = interp_spin_loss_Nm(ds.spin_loss_Nm, 2, 90.0, p, 2000.0)
+        assert float(got) == pytest.approx(float(spin_true(2, 90.0, 10.0, 2000.0)), abs=0.05)
+    spin_events = [ev for ev in events if ev.what.startswith("spin loss gear")]
+    assert len(spin_events) == len(RATIOS) * len(VISC)
+    assert all("held constant in pressure (one tested pressure" in ev.reason for ev in spin_events)
+    assert not any("straight line in pressure" in ev.reason for ev in spin_events)
+
+
+def test_two_tested_pressures_are_extended_along_a_line(tables):
+    """With two tested pressures the spin-loss events say the loss runs along a line in pressure."""
+    spin_events = [ev for ev in tables[4] if ev.what.startswith("spin loss gear")]
+    assert spin_events and all("straight line in pressure beyond the tested pressures" in ev.reason
+                               for ev in spin_events)
+
+
 def test_invariants(tables):
     """Physics invariants: efficiency in (0, 1] and finite on the whole grid; pump ≤ spin everywhere; pump is
     the per-cell minimum over gears; grids reach 7000 rpm and twice the tested torque."""
