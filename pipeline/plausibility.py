@@ -160,8 +160,9 @@ BOUNDS: dict[str, Bound] = {b.name: b for b in [
       "T = lambda rho omega^2 D^5 with D 0.20-0.32 m, ATF 850 kg/m3, lambda 1e-3 to 5e-3 at stall",
       f"physics: converter similarity law ({NAUNHEIMER}, ch. on hydrodynamic converters)", of="min",
       columns=("input_speed_rpm", "input_torque_Nm")),
-    B("torque_converter.coupling_torque_ratio", "torque_converter", "torque ratio (output / input) at the highest "
-      "speed ratio tested, when that is 0.85 or more", 0.92, 1.08, "-",
+    B("torque_converter.coupling_torque_ratio", "torque_converter", "torque ratio of the points at speed ratio 0.85 "
+      "or more: their output torque summed over their input torque summed (named at the first of them)", 0.92, 1.08,
+      "-",
       "past the coupling point (speed ratio ~0.85-0.9) the stator freewheels and a converter transmits torque 1:1",
       f"physics: moment balance on a freewheeling stator ({NAUNHEIMER}, ch. on hydrodynamic converters)",
       columns=("input_torque_Nm", "output_torque_Nm")),
@@ -326,10 +327,17 @@ def _m_k_factor(df, kit, others):
 
 
 def _m_coupling(df, kit, others):
-    top = df[df["speed_ratio"] == df["speed_ratio"].max()]
-    if top.empty or float(top["speed_ratio"].iloc[0]) < 0.85:
+    """The torque-weighted torque ratio past the coupling point, at the line of the first point there.
+
+    Pooled, not the highest speed ratio's point alone: there the impeller takes a few Nm, so the
+    stand's torque noise moves that one ratio by several percent (synth8 generated with 210 other noise
+    seeds: 15 fell outside [0.92, 1.08] on that point alone, none pooled), while a unit mistake of
+    either torque column moves the pooled ratio as much as it moved the point.
+    """
+    past = df[df["speed_ratio"] >= 0.85]
+    if past.empty:
         return pd.Series(dtype=float)
-    return top["output_torque_Nm"] / top["input_torque_Nm"]
+    return pd.Series([float(past["output_torque_Nm"].sum() / past["input_torque_Nm"].sum())], index=[past.index[0]])
 
 
 def _m_wot_vs_map(df, kit, others):

@@ -194,9 +194,9 @@ UNIT_CASES = [
      "smallest capacity factor K"),
     ("converter input torque in lbf.ft", "synth8", "torque_converter.csv", "input_torque_Nm",
      lambda x: x / LBF_FT_NM, "lbf.ft",
-     lambda c: (int(c["speed_ratio"].idxmax()),
-                f"{(c['output_torque_Nm'] / (c['input_torque_Nm'] / LBF_FT_NM))[c['speed_ratio'].idxmax()]:.4g}"),
-     "torque ratio (output / input) at the highest speed ratio tested"),
+     lambda c: (int(c.index[c["speed_ratio"] >= 0.85][0]),
+                f"{c.loc[c['speed_ratio'] >= 0.85, 'output_torque_Nm'].sum() / (c.loc[c['speed_ratio'] >= 0.85, 'input_torque_Nm'].sum() / LBF_FT_NM):.4g}"),
+     "torque ratio of the points at speed ratio 0.85 or more"),
     ("fuel meter in kg", "malibu", "fuel_meter.csv", "meter_fuel_g", lambda x: x / 1000, "kg",
      lambda c: (int((c["meter_fuel_g"] / c["bag_fuel_g"]).idxmin()),
                 f"{(c['meter_fuel_g'] / 1000 / c['bag_fuel_g']).min():.4g}"),
@@ -517,6 +517,36 @@ def test_electrical_load_beyond_an_alternator(tmp_path):
     power = (clean["voltage_V"] * clean["current_A"] * 10).groupby(clean["test_id"], sort=False).mean()
     first_line = clean.reset_index().groupby("test_id", sort=False)["index"].first()
     assert e.line == int(first_line[power.idxmax()]) and e.found == f"{power.max():.4g} W"
+
+
+def test_converter_torque_ratio_past_coupling(tmp_path):
+    """Output torque x 1.2 at every point past SR 0.85 (a stator that keeps converting where it must
+    freewheel): synth8's pooled ratio 1.0053 becomes 1.206 (> 1.08), named at the first such line."""
+    root = kit_copy(tmp_path, "synth8")
+    path = kit_file(root, "synth8", "torque_converter.csv")
+    df = pd.read_csv(path, dtype=str, keep_default_na=False)
+    past = df["speed_ratio"].astype(float) >= 0.85
+    df.loc[past, "output_torque_Nm"] = [f"{float(x) * 1.2:.6g}" for x in df.loc[past, "output_torque_Nm"]]
+    df.to_csv(path, index=False, lineterminator="\n")
+    (e,) = [p for p in _problems_of(root, "synth8") if "coupling_torque_ratio" in p.expected]
+    clean = pd.read_csv(ROOT / "raw/fev/synth8/torque_converter.csv")
+    clean.index += 2
+    pooled = clean.loc[clean["speed_ratio"] >= 0.85]
+    assert pooled["output_torque_Nm"].sum() / pooled["input_torque_Nm"].sum() == pytest.approx(1.0053, abs=1e-4)
+    assert e.line == int(pooled.index[0]) and float(e.found) == pytest.approx(1.2 * 1.0053, abs=2e-3)
+
+
+def test_converter_noise_at_the_top_speed_ratio_is_not_a_refusal(tmp_path):
+    """synth8 with noise seed 14 (kitgen.synthetic, the same car): its SR 0.99 point reads a torque ratio
+    of 0.8627 (impeller torque 3.4 Nm, the stand's ±0.1 Nm noise on each flange); pooled past SR 0.85
+    the ratio is within [0.92, 1.08] and the kit is valid."""
+    from kitgen import synthetic as syn
+
+    syn.generate(tmp_path, {**syn.P, "seed": 14})
+    df = pd.read_csv(tmp_path / "raw/fev/synth8/torque_converter.csv")
+    top = df.loc[df["speed_ratio"] == df["speed_ratio"].max()]
+    assert float((top["output_torque_Nm"] / top["input_torque_Nm"]).iloc[0]) == pytest.approx(0.8627, abs=1e-4)
+    assert validate(load_kit("synth8", tmp_path)) == []
 
 
 def test_fuel_economy_out_of_any_cars_range(tmp_path):
