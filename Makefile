@@ -10,7 +10,7 @@ CYCLES_MIRROR ?= $(if $(wildcard ../shared/data/cycles/udds.csv),../shared/data/
 SNAKE_CONFIG := $(if $(CYCLES_MIRROR),--config cycles_mirror=$(CYCLES_MIRROR),)
 
 .PHONY: report test check bench bench-sweep bench-pipeline bench-vs-fastsim test-cluster clean uncertainty \
-	report-uncertainty bench-uncertainty coverage
+	report-uncertainty bench-uncertainty coverage noise-refusals
 
 SHELL := /bin/bash
 PIP_LOG := $(VENV)/pip-install.log
@@ -65,6 +65,11 @@ COVERAGE_REPLICATES ?= 100
 coverage: $(BIN)/.installed
 	$(BIN)/python bench/interval_coverage.py --seeds $(SEEDS) --replicates $(COVERAGE_REPLICATES) \
 	  $(if $(CYCLES_MIRROR),--cycles-mirror $(CYCLES_MIRROR),) --out reports/coverage/synth8.csv
+
+# Does the kit validation refuse synth8 (and its gearbox variants) for test-cell noise alone? (about 1 s a seed)
+NOISE_SEEDS ?= 200
+noise-refusals: $(BIN)/.installed
+	$(BIN)/python bench/noise_refusals.py --seeds $(NOISE_SEEDS)
 
 # FASTSim 3.1 beside our simulator, alternating the two (the optional `bench` extra, installed here)
 ROUNDS ?= 5

@@ -242,3 +242,28 @@ def test_line_pressure_knots_reproduce_the_law():
     for g in range(1, 9):
         x, y = line_pressure_knots(g)
         np.testing.assert_allclose(np.interp(torque, x, y), syn.line_pressure_truth_bar(g, torque), atol=1e-12)
+
+
+def _noise_refusals():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("noise_refusals", ROOT / "bench" / "noise_refusals.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_noise_refusal_scan_names_the_refusing_bound(tmp_path, monkeypatch):
+    """``bench/noise_refusals.py`` on seed 14 (synth8's SR 0.99 point reads a torque ratio of 0.8627, the
+    pooled ratio past SR 0.85 is 0.9888): nothing refuses it; with the coupling bound's lower limit raised
+    to 0.99 for the test, the scan names that bound; the 10-speed variant at seed 14 validates too."""
+    import dataclasses
+
+    from pipeline import plausibility
+
+    scan = _noise_refusals()
+    assert scan.refusals(14, None, tmp_path) == []
+    assert scan.refusals(14, "10-speed", tmp_path) == []
+    name = "torque_converter.coupling_torque_ratio"
+    monkeypatch.setitem(plausibility.BOUNDS, name, dataclasses.replace(plausibility.BOUNDS[name], low=0.99))
+    assert scan.refusals(14, None, tmp_path) == [name]
