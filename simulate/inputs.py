@@ -420,6 +420,30 @@ def accessory_load_W(acc: Mapping, file="vehicle.json") -> float:
                        column="accessories") from exc
 
 
+def tipin_fuel_g(params: SimulationParameters, engine_attrs: Mapping, engine_file="engine.nc") -> float:
+    """Tip-in fuel owed when fuelling resumes after a long enough cut [g].
+
+    ``simulation.transient_fuel.tipin_fuel_g`` when the kit sets it; otherwise
+    ``tipin_fuel_g_per_L`` times the engine's displacement (``engine.nc``
+    attribute ``displacement_L``), so a kit that says nothing gets a wall film
+    in proportion to its engine, not the 2.5 L engine the default was sized for.
+
+    Raises
+    ------
+    InputError
+        The per-litre figure applies and ``engine.nc`` has no positive ``displacement_L``.
+    """
+    tf = params.transient_fuel
+    if tf.tipin_fuel_g is not None:
+        return float(tf.tipin_fuel_g)
+    litres = float(engine_attrs.get("displacement_L", math.nan))
+    if not (math.isfinite(litres) and litres > 0):
+        raise InputError(engine_file, "a positive global attribute 'displacement_L' (the tip-in fuel "
+                         "simulation.transient_fuel.tipin_fuel_g_per_L is per litre; or set tipin_fuel_g)",
+                         column="displacement_L", found=engine_attrs.get("displacement_L"))
+    return float(tf.tipin_fuel_g_per_L) * litres
+
+
 def build_model(
     engine: Mapping, converter: Mapping, trans: Mapping, vehicle: Mapping, setup: VehicleSetup,
     test_weight: str, params: SimulationParameters, *, vehicle_file="vehicle.json",
@@ -479,6 +503,7 @@ def build_model(
                              found=attrs.get(name))
     j_eng = float(attrs["inertia_kgm2"])
     idle = float(attrs["idle_speed_rpm"])
+    tipin_g = tipin_fuel_g(params, attrs, engine_file)
     j_imp = float(inertia.get("tc_impeller_kgm2", math.nan))
     j_tur = float(inertia.get("tc_turbine_kgm2", math.nan))
     for name, j in (("tc_impeller_kgm2", j_imp), ("tc_turbine_kgm2", j_tur)):
@@ -508,6 +533,7 @@ def build_model(
         "n_gears": n_gears,
         "fuel_lhv_J_per_g": lhv * 1e3,
         "lockup_capacity_Nm": 2.0 * float(np.max(tmax)),
+        "tipin_fuel_g": tipin_g,
     }
     scalars = build_scalars(params, derived, file=vehicle_file)
 

@@ -327,11 +327,19 @@ class TransientFuelParameters(_Block):
                     "Source: assumed: follows the vehicle, not step-to-step noise.",
     )
     tipin_enabled: bool = Field(True, description="Add the tip-in term after fuel cut. Source: issue 6; BRIEF.")
-    tipin_fuel_g: float = Field(
-        0.15, ge=0,
-        description="Extra fuel mass added when fuelling resumes after a fuel cut [g] (wall-film "
-                    "refill). Source: assumed: a port/chamber film of the order of 0.1 g for a 2.5 L "
-                    "engine; the BRIEF gives no figure.",
+    tipin_fuel_g_per_L: float = Field(
+        0.06, ge=0,
+        description="Extra fuel mass added when fuelling resumes after a fuel cut, per litre of the "
+                    "engine's displacement (``engine.displacement_L``) [g/L] (wall-film refill; the film "
+                    "wets the ports and chambers, so it is taken in proportion to the swept volume). "
+                    "Source: assumed: a port/chamber film of the order of 0.1 g for a 2.5 L engine, "
+                    "0.15 g there; the BRIEF gives no figure.",
+    )
+    tipin_fuel_g: float | None = Field(
+        None, ge=0,
+        description="Extra fuel mass added when fuelling resumes after a fuel cut [g]; when given, it "
+                    "replaces tipin_fuel_g_per_L x the engine's displacement. Source: not set by default: "
+                    "tipin_fuel_g_per_L x engine.displacement_L applies.",
     )
     tipin_decay_s: float = Field(
         1.0, gt=0,

@@ -108,7 +108,8 @@ SCALARS: tuple[Scalar, ...] = (
     Scalar("accel_fuel_gain_per_mps2", "1/(m/s^2)", "simulation.transient_fuel.accel_gain_per_mps2", convert=_same),
     Scalar("accel_fuel_filter_s", "s", "simulation.transient_fuel.accel_filter_s", convert=_same),
     Scalar("tipin_fuel_enabled", "1", "simulation.transient_fuel.tipin_enabled", convert=_flag),
-    Scalar("tipin_fuel_g", "g", "simulation.transient_fuel.tipin_fuel_g", convert=_same),
+    Scalar("tipin_fuel_g", "g", f"{_D}: simulation.transient_fuel.tipin_fuel_g if set, else tipin_fuel_g_per_L "
+           "x engine.nc attribute displacement_L"),
     Scalar("tipin_decay_s", "s", "simulation.transient_fuel.tipin_decay_s", convert=_same),
     Scalar("tipin_min_cut_s", "s", "simulation.transient_fuel.tipin_min_cut_s", convert=_same),
     Scalar("driver_kp_per_s", "1/s", "simulation.driver.kp_per_s", convert=_same),

@@ -33,6 +33,7 @@ from simulate.inputs import VehicleSetup
 FUEL_K = 0.0056
 MOTORING_NM = -30.0
 IDLE_RPM = 700.0
+DISPLACEMENT_L = 2.0
 GEAR_RATIOS = (3.5, 2.1, 1.4, 1.0, 0.75)
 FINAL_DRIVE = 3.2
 RADIUS_M = 0.31
@@ -109,7 +110,7 @@ def engine_dataset() -> xr.Dataset:
                                    {"units": "Nm", "long_name": "mot"}),
         },
         coords={"speed_rpm": speed, "torque_Nm": torque},
-        attrs={"idle_speed_rpm": IDLE_RPM, "inertia_kgm2": J_ENGINE,
+        attrs={"idle_speed_rpm": IDLE_RPM, "inertia_kgm2": J_ENGINE, "displacement_L": DISPLACEMENT_L,
                "inertia_total_kgm2": J_ENGINE + J_IMPELLER + J_TURBINE,
                "fuel_name": "synthetic", "fuel_lhv_MJ_per_kg": LHV_MJ_PER_KG},
     )

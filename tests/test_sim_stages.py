@@ -41,7 +41,7 @@ DERIVED = {
     "road_load_C_N_per_mps2": 0.5, "engine_inertia_kgm2": 0.2, "impeller_inertia_kgm2": 0.1,
     "turbine_inertia_kgm2": 0.05, "idle_speed_rpm": 700.0, "accessory_load_W": 600.0, "rated_power_W": 100e3,
     "shift_max_engine_speed_rpm": 5400.0, "shift_min_engine_speed_rpm": 1190.0, "line_pressure_at_stop_bar": 4.0,
-    "n_gears": 6.0, "fuel_lhv_J_per_g": 43e3, "lockup_capacity_Nm": 400.0,
+    "n_gears": 6.0, "fuel_lhv_J_per_g": 43e3, "lockup_capacity_Nm": 400.0, "tipin_fuel_g": 0.15,
 }
 P = build_scalars(PARAMS, DERIVED)
 

@@ -340,11 +340,30 @@ def test_same_inputs_same_results(derived_dir, runs):
     assert a == b
 
 
+def test_tip_in_fuel_is_per_litre_of_the_engine_unless_the_kit_sets_it(derived_dir, tmp_path):
+    """The default wall film is 0.06 g/L x the engine's displacement (0.15 g for 2.5 L, as it was
+    sized): 0.12 g for the fixture's 2.0 L engine and 0.072 g for a 1.2 L one; a kit's own
+    ``tipin_fuel_g`` replaces it whatever the engine; without a displacement the default cannot
+    apply and the run is refused naming engine.nc's attribute."""
+    _, p, d = _model(derived_dir)
+    assert d.model(fx.SETUP, "heavy", p).scalars.tipin_fuel_g == pytest.approx(0.12, rel=1e-12)
+    small = fx.engine_dataset()
+    small.attrs["displacement_L"] = 1.2
+    assert inputs.tipin_fuel_g(p, small.attrs) == pytest.approx(0.072, rel=1e-12)
+    assert inputs.tipin_fuel_g(SimulationParameters(), {"displacement_L": 2.5}) == 0.15
+    own = SimulationParameters(transient_fuel={"tipin_fuel_g": 0.2})
+    d_own = inputs.load_derived(derived_dir, fx.SETUP, own)
+    assert d_own.model(fx.SETUP, "heavy", own).scalars.tipin_fuel_g == 0.2
+    assert inputs.tipin_fuel_g(own, {}) == 0.2
+    with pytest.raises(inputs.InputError, match=r"engine.nc, column 'displacement_L'.*tipin_fuel_g_per_L"):
+        inputs.tipin_fuel_g(p, {"idle_speed_rpm": 700.0})
+
+
 def test_decel_fuel_cut_tip_in_and_idle_flare(derived_dir):
     """Hold 40 mph, slow at 1 m/s² to rest, idle.
 
     Expected from the parameters: fuel is cut (zero fuel, motoring torque) during the lift;
-    each cut longer than tipin_min_cut_s adds tipin_fuel_g (0.15 g) once fuel resumes (the
+    each cut longer than tipin_min_cut_s adds the tip-in fuel (0.06 g/L x 2.0 L = 0.12 g) once fuel resumes (the
     coast downshifts open the lockup clutch, so the engine drops out of the cut-off band and
     back: the cuts are counted from the trace);
     crossing 3 mph raises the idle target to idle + flare_rpm (700 + 150 rpm) for
@@ -366,7 +385,7 @@ def test_decel_fuel_cut_tip_in_and_idle_flare(derived_dir):
     starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
     long_cuts = int(np.sum((ends - starts) * p.step_s >= p.transient_fuel.tipin_min_cut_s - 1e-9))
     assert long_cuts >= 1
-    assert acc["fuel_tipin_g"] == pytest.approx(long_cuts * p.transient_fuel.tipin_fuel_g, rel=1e-3)
+    assert acc["fuel_tipin_g"] == pytest.approx(long_cuts * 0.06 * fx.DISPLACEMENT_L, rel=1e-3)
     t3 = tr.loc[tr["speed_mps"] < p.idle.flare_trigger_speed_mph * MPH_TO_MPS, "time_s"].iloc[0]
     dur = p.idle.flare_duration_s
     window = tr.loc[(tr["time_s"] > t3 + 0.5 * dur) & (tr["time_s"] < t3 + dur)]
