@@ -338,7 +338,7 @@ class TransientFuelParameters(_Block):
     tipin_fuel_g: float | None = Field(
         None, ge=0,
         description="Extra fuel mass added when fuelling resumes after a fuel cut [g]; when given, it "
-                    "replaces tipin_fuel_g_per_L x the engine's displacement. Source: not set by default: "
+                    "replaces tipin_fuel_g_per_L x the engine's displacement. Source: none: "
                     "tipin_fuel_g_per_L x engine.displacement_L applies.",
     )
     tipin_decay_s: float = Field(
