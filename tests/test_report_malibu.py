@@ -42,6 +42,17 @@ def test_malibu_report_is_self_contained_and_small(malibu_report):
     assert "Reconstructed data" in html and "calibration" in html.lower()
 
 
+def test_malibu_report_lists_the_tip_in_default_per_litre_and_its_override_as_not_set(malibu_report):
+    """The kit sets no tip-in fuel: the table of parameters in effect shows the per-litre default
+    (0.06 g/L, simulate/params.py) with its source, and the absolute override as "not set", not
+    as Python's None."""
+    html = malibu_report.read_text(encoding="utf-8")
+    assert re.search(r'<code>transient_fuel\.tipin_fuel_g_per_L</code></td><td class="l">0\.06</td>'
+                     r'<td class="l">default: assumed: a port/chamber film', html)
+    assert '<code>transient_fuel.tipin_fuel_g</code></td><td class="l">not set</td>' in html
+    assert '<td class="l">None</td>' not in html
+
+
 def test_malibu_verdict_separates_the_fitted_phases(malibu_report):
     """The seven 4,000 lb phases are the calibration set of efficiency_scale (provenance.yaml); the five
     3,625 lb tests of the BRIEF's held-out table are validation; LA92 at 3,625 lb (no test) is a
