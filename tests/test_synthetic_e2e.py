@@ -160,7 +160,9 @@ def test_fuel_map_recovered(project):
 
     p = project.p
     pts = _held_out_points(p)
-    assert len(pts) > 80
+    # enough points for the RMS to mean something (its relative standard error is about 1/sqrt(2n):
+    # 13 % at 30), not a size of synth8's test plan: a small engine's plan holds out about 54
+    assert len(pts) >= 30
     with xr.open_dataset(project.root / "derived" / VEHICLE / "engine.nc", engine="netcdf4") as ds:
         interp = RegularGridInterpolator((ds["speed_rpm"].values, ds["torque_Nm"].values),
                                          ds["fuel_g_per_s"].values)
