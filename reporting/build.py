@@ -160,6 +160,46 @@ def uncertainty_section(unc: pd.DataFrame, weights_lb: Mapping[str, float]) -> d
             "inputs": list(shares.columns)}
 
 
+def _signed(x: float, nd: int = 1) -> str:
+    return f"{x:+.{nd}f}" if x is not None and np.isfinite(x) else "–"
+
+
+def weight_section(sensitivity: pd.DataFrame | None, reference: pd.DataFrame | None, table: pd.DataFrame,
+                   weights_lb: Mapping[str, float]) -> dict | None:
+    """The report's comparison between test weights (``reports/<v>/weight_sensitivity.csv``): a row per
+    phase with the measured change, the model's and its mass and road-load parts, each reference
+    model's change and the roles of the two measurements; the measured phase where the model's change
+    is furthest from the measured one. ``None`` for a kit with one test weight."""
+    if sensitivity is None or not len(sensitivity):
+        return None
+    t = V.weight_changes(sensitivity, reference)
+    models = [c.removesuffix("_change_pct") for c in t.columns
+              if c.endswith("_change_pct") and c not in ("model_change_pct", "mass_change_pct",
+                                                         "road_load_change_pct", "measured_change_pct")]
+    role = {(r.test_weight, r.cycle, str(r.phase)): r.role for r in table.itertuples()}
+    rows = []
+    for r in t.itertuples():
+        roles = (role.get((r.base_weight, r.cycle, r.phase), "prediction"),
+                 role.get((r.test_weight, r.cycle, r.phase), "prediction"))
+        rows.append({"base": _weight_name(r.base_weight, weights_lb), "other": _weight_name(r.test_weight, weights_lb),
+                     "cycle": r.cycle, "phase": r.phase, "measured": _signed(r.measured_change_pct),
+                     "model": _signed(r.model_change_pct), "mass": _signed(r.mass_change_pct),
+                     "road_load": _signed(r.road_load_change_pct), "interaction": _signed(r.interaction_pct),
+                     "gap": _signed(r.gap_pct), "roles": " → ".join(roles),
+                     "refs": [_signed(getattr(r, f"{m}_change_pct")) for m in models]})
+    worst = None
+    if t["gap_pct"].notna().any():
+        w = t.loc[t["gap_pct"].abs().idxmax()]
+        worst = {"cycle": w["cycle"], "phase": w["phase"], "other": _weight_name(w["test_weight"], weights_lb),
+                 "base": _weight_name(w["base_weight"], weights_lb), "measured": _signed(w["measured_change_pct"]),
+                 "model": _signed(w["model_change_pct"]), "mass": _signed(w["mass_change_pct"]),
+                 "road_load": _signed(w["road_load_change_pct"]),
+                 "mass_exceeds": bool(abs(w["mass_change_pct"]) > abs(w["measured_change_pct"])
+                                      and np.sign(w["mass_change_pct"]) == np.sign(w["measured_change_pct"])),
+                 "refs": {m: _signed(w[f"{m}_change_pct"]) for m in models}}
+    return {"rows": rows, "models": models, "worst": worst}
+
+
 def audit_tables(audit: pd.DataFrame) -> tuple[list[str], list[dict], list[str]]:
     """Columns, rows (formatted) and the energy columns of the simulator's audit."""
     ids = [c for c in ("test_weight", "cycle", "phase") if c in audit]
@@ -375,6 +415,7 @@ def build_report(
     test_weight_lb: Mapping[str, float] | None = None,
     workers: int = 1,
     uncertainty_csv: Path | None = None,
+    weight_sensitivity_csv: Path | None = None,
 ) -> str:
     """Render the report; returns the HTML text (see the module docstring).
 
@@ -386,7 +427,9 @@ def build_report(
     (:func:`drawing_figures`). ``uncertainty_csv`` is
     ``reports/<v>/uncertainty.csv`` (optional): the model's 95 % interval per
     phase (error bars in the verdict chart, a sentence where a measurement
-    lies outside it) and each input's share of the variance.
+    lies outside it) and each input's share of the variance. ``weight_sensitivity_csv`` is
+    ``reports/<v>/weight_sensitivity.csv`` (optional): each phase's change between test weights,
+    measured and simulated, with the model's mass and road-load parts (:func:`weight_section`).
     """
     with drawing_figures(traces, measured_traces, workers) as drawn:  # drawn while the rest is built
         results = pd.read_csv(results_csv)
@@ -414,6 +457,8 @@ def build_report(
                       for r in labels.itertuples()]
 
         uncertainty = uncertainty_section(unc, weights_lb) if unc is not None else None
+        sens = pd.read_csv(weight_sensitivity_csv) if weight_sensitivity_csv else None
+        between = weight_section(sens, reference, table, weights_lb)
 
         runs = drawn()
 
@@ -457,5 +502,6 @@ def build_report(
             kit_files=kit_check.get("files", {}), sim_parameters=sim_parameters or {}, fmt=_fmt,
             plausibility_accepted=kit_check.get("plausibility_accepted", []),
             uncertainty=uncertainty, interval_notes=[r for r in rows if r["interval_note"]],
+            between=between,
         )
         return html

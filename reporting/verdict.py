@@ -265,3 +265,24 @@ def dominant_inputs(uncertainty: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame({**{k: uncertainty[k].to_numpy() for k in KEYS},
                          "dominant_input": [cols[i].removeprefix(SHARE_PREFIX) for i in best],
                          "dominant_share": shares[np.arange(len(best)), best]})
+
+
+def weight_changes(sensitivity: pd.DataFrame, reference: pd.DataFrame | None = None) -> pd.DataFrame:
+    """``reports/<v>/weight_sensitivity.csv`` with each reference model's change between the same weights.
+
+    Adds ``<model>_change_pct`` = 100 (mpg at the test weight / mpg at the base weight − 1) for
+    every model of ``reference`` (``derived/<v>/reference_models.csv``), NaN where it has only one
+    of the two, and ``gap_pct`` = model change − measured change (NaN where not measured).
+    """
+    out = sensitivity.copy()
+    out["phase"] = out["phase"].astype(str)
+    out["gap_pct"] = out["model_change_pct"] - out["measured_change_pct"]
+    if reference is None or not len(reference) or not len(out):
+        return out
+    ref = reference.assign(phase=reference["phase"].astype(str))
+    for model, g in ref.groupby("model", sort=False):
+        mpg = {(r.test_weight, r.cycle, r.phase): float(r.mpg) for r in g.itertuples()}
+        base = [mpg.get((r.base_weight, r.cycle, r.phase), np.nan) for r in out.itertuples()]
+        other = [mpg.get((r.test_weight, r.cycle, r.phase), np.nan) for r in out.itertuples()]
+        out[f"{model}_change_pct"] = 100.0 * (np.asarray(other, float) / np.asarray(base, float) - 1.0)
+    return out

@@ -53,6 +53,29 @@ def test_malibu_report_lists_the_tip_in_default_per_litre_and_its_override_as_no
     assert '<td class="l">None</td>' not in html
 
 
+def test_malibu_report_compares_the_change_between_test_weights(malibu_report):
+    """Section 2's table between the two test weights: the seven phases both weights run, with the
+    measured change where both were measured (BRIEF: UDDS phase 1 29.87 mpg at 4,000 lb, 30.40 at
+    3,625 lb, +1.8 %; ALPHA 29.55 and 30.69, +3.9 %), each row's roles (the 4,000 lb phases are
+    the calibration set, the 3,625 lb ones validation, LA92 a prediction), and the phase where the
+    model's change is furthest from the measured one named with both figures."""
+    html = malibu_report.read_text(encoding="utf-8")
+    assert "<h3>Between test weights</h3>" in html
+    assert html.count('class="weight-row"') == 7
+    text = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", html))
+    assert text.count("calibration → validation") == 5 and text.count("calibration → prediction") == 2
+    m = re.search(r"Furthest apart: (\w+) phase (\d), emissions \(4,000 lb\) → fuel_economy \(3,625 lb\): "
+                  r"measured ([+-]\d+\.\d) %, model ([+-]\d+\.\d) % \(mass ([+-]\d+\.\d) %, road load "
+                  r"([+-]\d+\.\d) %\), ALPHA ([+-]\d+\.\d) %", text)
+    assert m, "no 'Furthest apart' sentence"
+    measured = {("udds", "1"): "+1.8", ("udds", "2"): "+2.5", ("hwfet", "1"): "+9.4", ("us06", "1"): "+6.2",
+                ("us06", "2"): "+12.5"}  # BRIEF's measured averages, 3,625 lb over 4,000 lb
+    alpha = {("udds", "1"): "+3.9", ("udds", "2"): "+3.3", ("hwfet", "1"): "+9.6", ("us06", "1"): "+7.9",
+             ("us06", "2"): "+10.7"}  # BRIEF's ALPHA figures, the same ratio
+    key = (m.group(1), m.group(2))
+    assert m.group(3) == measured[key] and m.group(7) == alpha[key]
+
+
 def test_malibu_verdict_separates_the_fitted_phases(malibu_report):
     """The seven 4,000 lb phases are the calibration set of efficiency_scale (provenance.yaml); the five
     3,625 lb tests of the BRIEF's held-out table are validation; LA92 at 3,625 lb (no test) is a

@@ -27,6 +27,7 @@ rule report:
         results="reports/{vehicle}/results.csv",
         audit="reports/{vehicle}/audit.csv",
         performance="reports/{vehicle}/performance.csv",
+        weight_sensitivity="reports/{vehicle}/weight_sensitivity.csv",
         measured="derived/{vehicle}/test_results.csv",
         reference_models="derived/{vehicle}/reference_models.csv",
         traces=report_traces,

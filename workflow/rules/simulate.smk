@@ -7,7 +7,7 @@ SIMULATE_CODE = ["simulate/__init__.py", "simulate/errors.py", "simulate/params.
                  "simulate/inputs.py", "simulate/lookup.py", "simulate/stages.py", "simulate/core.py",
                  "simulate/shift.py", "simulate/results.py", "simulate/files.py", "simulate/audit.py", "simulate/audit_loop.py", "simulate/columns.py",
                  "simulate/compiled.py", "simulate/performance.py", "simulate/numba_startup.py",
-                 "workflow/scripts/simulate_vehicle.py"]
+                 "simulate/weights.py", "workflow/scripts/simulate_vehicle.py"]
 
 
 # numba's machine code for the step loop depends only on these sources (simulate.compiled): the
@@ -132,6 +132,7 @@ for _v in VEHICLES:
             results=f"reports/{_v}/results.csv",
             audit=f"reports/{_v}/audit.csv",
             performance=f"reports/{_v}/performance.csv",
+            weight_sensitivity=f"reports/{_v}/weight_sensitivity.csv",
             traces=[f"reports/{_v}/traces/{tw}_{c}.nc" for tw, c in _runs],
         params:
             vehicle=_v,

@@ -54,5 +54,6 @@ def main(smk):
         test_weight_lb={name: float(tw.etw_lb.value) for name, tw in kit.config.test_weights.items()},
         workers=smk.threads,
         uncertainty_csv=Path(smk.input.uncertainty[0]) if smk.input.uncertainty else None,
+        weight_sensitivity_csv=Path(smk.input.weight_sensitivity),
     )
     write_text(smk.output.html, html)

@@ -1,7 +1,7 @@
 """Simulate every test weight x cycle of one vehicle in one process (numba compiles once).
 
-Writes reports/<vehicle>/results.csv, audit.csv, performance.csv and one trace
-per run; this script (orchestration, not the simulator) adds each file's
+Writes reports/<vehicle>/results.csv, audit.csv, performance.csv, weight_sensitivity.csv
+and one trace per run; this script (orchestration, not the simulator) adds each file's
 provenance record.
 """
 
@@ -9,7 +9,7 @@ import logging
 from pathlib import Path
 
 from pipeline.provenance import Event, write_provenance
-from simulate import audit, inputs, performance, results
+from simulate import audit, inputs, performance, results, weights
 from simulate.errors import SimulationError
 
 
@@ -38,8 +38,10 @@ def main(smk):
     models = {tw: derived.model(setup, tw, params) for tw in setup.test_weights}
     perf = performance.performance_table(models)
     traces = {tuple(k.split("|")): p for k, p in zip(smk.params.runs, smk.output.traces)}
+    sensitivity = weights.weight_sensitivity(derived, setup, params, cycle_paths, measured)
     results.write_outputs(vr, perf, results_csv=smk.output.results, audit_csv=smk.output.audit,
                           performance_csv=smk.output.performance, trace_paths=traces)
+    results.write_text(smk.output.weight_sensitivity, results.format_table(sensitivity))
 
     ins = {"simulation_setup": smk.input.setup, "targets": smk.input.targets, "engine": smk.input.engine,
            "transmission": smk.input.transmission, "torque_converter": smk.input.converter,
@@ -53,7 +55,8 @@ def main(smk):
         events += [Event(*e) for e in results.table_range_events(r, models[r.test_weight])]
     for out, fn in ((smk.output.results, "simulate.results.phase_results"),
                     (smk.output.audit, "simulate.results.audit_table"),
-                    (smk.output.performance, "simulate.performance.performance_table")):
+                    (smk.output.performance, "simulate.performance.performance_table"),
+                    (smk.output.weight_sensitivity, "simulate.weights.weight_sensitivity")):
         write_provenance(out, rule="simulate", function=fn, inputs=ins, params=prm, events=events, sources=src)
     for r in vr.runs:
         out = traces[r.test_weight, r.cycle]
