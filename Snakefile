@@ -13,9 +13,9 @@ configfile: "config/config.yaml"
 include: "workflow/rules/common.smk"
 
 
-# one validation of the whole configuration, defaults filled in (pipeline/workflow_config.py);
+# one validation of the whole configuration, defaults filled in (pipeline/workflow/config.py);
 # the rules pass its blocks to their scripts through params:
-from pipeline.workflow_config import workflow_config  # noqa: E402
+from pipeline.workflow.config import workflow_config  # noqa: E402
 
 try:
     WORKFLOW_CONFIG = workflow_config(config)

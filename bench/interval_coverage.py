@@ -2,7 +2,7 @@
 
 For each generator noise seed, the synthetic kit synth8 is generated afresh
 (``kitgen.synthetic.generate`` with that seed: the same car, other test-cell
-noise), its nominal derived set is made (``pipeline.uncertainty.derive_nominal``),
+noise), its nominal derived set is made (``pipeline.uncertainty.resampling.derive_nominal``),
 ``replicates`` joint replicates are drawn, rederived and simulated, and the 95 %
 percentile interval of each phase's mpg is compared with the mpg simulated on
 the truth inputs (``kitgen.truth.write_truth``). A 95 % interval should cover
@@ -37,11 +37,11 @@ sys.path.insert(0, str(ROOT))
 
 from kitgen import synthetic as syn  # noqa: E402
 from kitgen import truth  # noqa: E402
-from pipeline import uncertainty as unc  # noqa: E402
-from pipeline import validation as val  # noqa: E402
-from pipeline.readers import read  # noqa: E402
-from pipeline.kit import load_kit  # noqa: E402
-from pipeline.workflow_config import DEFAULTS  # noqa: E402
+from pipeline.uncertainty import resampling as unc  # noqa: E402
+from pipeline.uncertainty import validation as val  # noqa: E402
+from pipeline.kit.readers import read  # noqa: E402
+from pipeline.kit.schema import load_kit  # noqa: E402
+from pipeline.workflow.config import DEFAULTS  # noqa: E402
 from simulate import results  # noqa: E402
 
 KEY = ["test_weight", "cycle", "phase"]
@@ -54,7 +54,7 @@ def simulate_set(derived_dir: Path, cycle_paths: dict) -> pd.DataFrame:
 
 def method_part(kit, ctx, nominal_dir: Path, root: Path, cycle_paths: dict, replicates: int,
                 seed: int) -> pd.DataFrame:
-    """u_method of one generated kit: the parametric bootstrap of the map's derivation (pipeline.validation),
+    """u_method of one generated kit: the parametric bootstrap of the map's derivation (pipeline.uncertainty.validation),
     against the kit's own loose surface as truth, exactly as the workflow's validation_method rules run it."""
     degree = val.method_settings(ctx)
     engine_map = read(kit, "engine_map")[0]
@@ -116,7 +116,7 @@ def coverage_table(rows: pd.DataFrame) -> pd.DataFrame:
     out["nominal_error_pct"] = 100 * (out["mpg_nominal"] / out["mpg_truth"] - 1)
     out["replicate_shift_pct"] = 100 * (out["mpg_replicate_mean"] / out["mpg_nominal"] - 1)
     out["half_width_pct"] = 50 * (out["mpg_hi95"] - out["mpg_lo95"]) / out["mpg_nominal"]
-    # the prediction interval of pipeline.validation: input and method (each part alone, then both)
+    # the prediction interval of pipeline.uncertainty.validation: input and method (each part alone, then both)
     k = val.K_95
     out["u_input_pct"] = 100 * out["mpg_sd"] / out["mpg_nominal"]
     for name, ui, um in (("input", out["u_input_pct"], 0.0), ("method", 0.0, out["u_method_pct"]),

@@ -1,6 +1,6 @@
 """How often does the kit validation refuse a sound kit for its test-cell noise alone?
 
-The plausibility bounds (``pipeline.plausibility``, ``docs/plausibility.md``) must catch a kit in the
+The plausibility bounds (``pipeline.kit.plausibility``, ``docs/plausibility.md``) must catch a kit in the
 wrong units or with a broken physics, and must not refuse a sound kit because a lab's noise put one
 point outside a band. The synthetic car synth8 (``kitgen/SYNTHETIC.md``) is sound by construction;
 generated again with other noise seeds (``kitgen.synthetic.generate`` with ``seed``: the same car, other
@@ -25,8 +25,8 @@ sys.path.insert(0, str(ROOT))
 
 from kitgen import synthetic as syn  # noqa: E402
 from pipeline.errors import KitError  # noqa: E402
-from pipeline.kit import load_kit  # noqa: E402
-from pipeline.readers import validate  # noqa: E402
+from pipeline.kit.schema import load_kit  # noqa: E402
+from pipeline.kit.readers import validate  # noqa: E402
 
 BOUND = re.compile(r"\(bound ([a-z_.]+):")
 

@@ -13,7 +13,7 @@ make -s .venv/bin/.installed >/dev/null 2>&1
 snake() { .venv/bin/snakemake reports/malibu.html --config cycles_mirror="$mirror" >"$work/log" 2>&1; }
 t() { local s e; s=$(date +%s%N); "$@"; e=$(date +%s%N); printf '%d.%03d' $(((e - s) / 1000000000)) $((((e - s) / 1000000) % 1000)); }
 echo "cold (clean clone, numba cache empty): $(t snake) s"
-echo "  where it went (each job's log ends with its time; pipeline.workflow.run):"
+echo "  where it went (each job's log ends with its time; pipeline.workflow.jobs.run):"
 find logs -name '*.log' | sort | while read -r f; do
   line=$( { grep '^job time: ' "$f" || true; } | tail -n 1 | sed 's/^job time: //')
   if [ -n "$line" ]; then printf '    %-44s %s\n' "${f#logs/}" "$line"; fi

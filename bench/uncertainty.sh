@@ -9,8 +9,8 @@ mirror=${3:-}
 config=(); [[ -n "$mirror" ]] && config=(--config "cycles_mirror=$mirror")
 snake=.venv/bin/snakemake
 $snake -q -c "$cores" "reports/$vehicle/results.csv" "${config[@]}" >/dev/null
-n=$(.venv/bin/python -c "from pipeline.workflow_config import DEFAULTS as D; print(D.uncertainty.replicates)")
-size=$(.venv/bin/python -c "from pipeline.workflow_config import DEFAULTS as D; print(D.uncertainty.batch_size)")
+n=$(.venv/bin/python -c "from pipeline.workflow.config import DEFAULTS as D; print(D.uncertainty.replicates)")
+size=$(.venv/bin/python -c "from pipeline.workflow.config import DEFAULTS as D; print(D.uncertainty.batch_size)")
 targets=()
 for ((b = 0; b * size < n; b++)); do targets+=("derived/$vehicle/uncertainty/joint/$(printf %04d $b).csv"); done
 rm -f "derived/$vehicle/uncertainty/joint/"*.csv*

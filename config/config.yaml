@@ -1,5 +1,5 @@
 # Workflow settings. Every key, its unit, meaning and default lives in ONE place, the validated model
-# pipeline/workflow_config.py (docs/engine.md and docs/driveline.md list them); write a key here only to
+# pipeline/workflow/config.py (docs/engine.md and docs/driveline.md list them); write a key here only to
 # change it. A misspelt key or a wrong value stops the workflow before any job runs.
 # Each block reaches its rules through params:, so a change reruns what depends on it.
 # Car-specific constants belong in the kit's vehicle.yaml (docs/kit.md), not here.

@@ -8,8 +8,8 @@ with three other test-cell noise seeds, and two other engine shapes
 plateau, a large naturally aspirated V6). For each kit, in a temporary copy of
 the project, the real workflow builds every derived input once (default
 settings), and :mod:`kitgen.truth` writes the true inputs. Then for every
-method of :data:`pipeline.engine_map.GRIDDING_METHODS`, ``engine.nc`` is made
-by the engine rule's own call (``pipeline.engine_map.kit_engine_map``, only
+method of :data:`pipeline.derive.engine_map.build.GRIDDING_METHODS`, ``engine.nc`` is made
+by the engine rule's own call (``pipeline.derive.engine_map.build.kit_engine_map``, only
 ``gridding_method`` changed) and scored:
 
 * **map error** against the true engine (:mod:`kitgen.engine_model`, converted
@@ -119,10 +119,10 @@ def build_kit(project: Path, name: str, cycles_mirror: str | None) -> dict:
 
 def method_engine(project: Path, method: str, inertia: dict):
     """``engine.nc`` (a Dataset) of the kit in ``project`` gridded by ``method``: the engine rule's call."""
-    from pipeline import engine_map as em
-    from pipeline.kit import load_kit
-    from pipeline.readers import read
-    from pipeline.workflow_config import DEFAULTS
+    from pipeline.derive.engine_map import build as em
+    from pipeline.kit.schema import load_kit
+    from pipeline.kit.readers import read
+    from pipeline.workflow.config import DEFAULTS
 
     kit = load_kit(VEHICLE, project)
     df, meta = read(kit, "engine_map")
@@ -140,8 +140,8 @@ def method_engine(project: Path, method: str, inertia: dict):
 def simulate_phases(project: Path, folder: Path, *, runs: bool = False):
     """mpg per (cycle, phase) of the simulator run on one input folder (default settings); with ``runs``,
     also the runs (their traces)."""
-    from pipeline.kit import load_kit
-    from pipeline.simulation_setup import simulation_setup
+    from pipeline.kit.schema import load_kit
+    from pipeline.derive.simulation_setup import simulation_setup
     from simulate import inputs, results
 
     setup, params = inputs.setup_from_dict(simulation_setup(load_kit(VEHICLE, project)))
@@ -353,7 +353,7 @@ def markdown(df: pd.DataFrame, index_name: str = "") -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from pipeline.engine_map import GRIDDING_METHODS
+    from pipeline.derive.engine_map.build import GRIDDING_METHODS
 
     parser = argparse.ArgumentParser(prog="python -m kitgen.compare_gridding", description=__doc__.splitlines()[0])
     parser.add_argument("--cycles-mirror", default=None, help="folder of EPA schedules (udds.csv, ...)")

@@ -31,7 +31,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from pipeline.kit import KIT_FILES
+from pipeline.kit.schema import KIT_FILES
 
 #: our column -> a lab's name, in two lab languages (test-cell exports in English and German)
 NAMES_EN: dict[str, str] = {
@@ -456,7 +456,7 @@ def export_kit(root: str | Path, vehicle: str, new_vehicle: str, style: LabStyle
             header_line = None
             if fmt == "log":  # a continuous stand log in place of the averaged points
                 from kitgen.export_logs import Drift, stand_log
-                from pipeline.readers import STEADY_ROLES
+                from pipeline.kit.readers import STEADY_ROLES
 
                 numeric = plain.apply(lambda c: pd.to_numeric(c) if c.name not in ("kind",) else c)
                 # the middle point's first monitored channel drifts (a spin loss of 1-3 Nm by 15 %: 5 % of it would

@@ -1,6 +1,6 @@
 """Write tables as a lab would deliver them: Excel workbooks and ASAM MDF 4 logs.
 
-For tests of :mod:`pipeline.labfiles` and for the kit generator's "export as a
+For tests of :mod:`pipeline.kit.labfiles` and for the kit generator's "export as a
 lab would" step. The bytes are deterministic: the same frame gives the same file.
 
 * xlsx: openpyxl stamps the workbook's created/modified time and each zip entry

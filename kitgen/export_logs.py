@@ -8,7 +8,7 @@ hold itself with Gaussian measurement noise about the point's value, and the
 discrete columns (gear, kind) stepped at the middle of each ramp. One point's
 channel may drift linearly through its hold, as fuel does while the oil is
 still warming, so that the point is not steady. The log is the synthetic
-truth :func:`pipeline.steady_state.find_steady_points` is tested against.
+truth :func:`pipeline.kit.steady_state.find_steady_points` is tested against.
 """
 
 from __future__ import annotations

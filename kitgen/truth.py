@@ -144,7 +144,7 @@ def transmission_dataset(p: dict | None = None) -> xr.Dataset:
 
     Notes
     -----
-    Same convention as :mod:`pipeline.transmission`, for input torque > 0:
+    Same convention as :mod:`pipeline.derive.transmission`, for input torque > 0:
 
     .. math:: T_{out} = (T_{in} - T_{spin}(g, \\vartheta, p, N))\\,\\eta_g(g, \\vartheta)\\, i_g i_{fd}
 

@@ -19,8 +19,8 @@ def check(vehicle: str, root: Path) -> int:
     Each file is listed as ``ok``, ``FAIL`` (a problem below names it), ``MISS``
     (required and absent) or ``--`` (optional and absent).
     """
-    from pipeline.kit import KIT_FILES, OPTIONAL_FILES, load_kit
-    from pipeline.readers import validate
+    from pipeline.kit.schema import KIT_FILES, OPTIONAL_FILES, load_kit
+    from pipeline.kit.readers import validate
 
     try:
         kit = load_kit(vehicle, root)
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "check":
         return check(args.vehicle, args.root)
     if args.command == "new":
-        from pipeline.scaffold import scaffold
+        from pipeline.kit.scaffold import scaffold
 
         try:
             written = scaffold(args.vehicle, args.root, args.gears)

@@ -249,7 +249,7 @@ def record(
     rule : str
         The Snakemake rule (or command) that made it.
     function : str
-        Dotted name of the method (``"pipeline.engine_map.grid_fuel_map"``).
+        Dotted name of the method (``"pipeline.derive.engine_map.build.grid_fuel_map"``).
     inputs : mapping
         Named raw or derived inputs, each a path or list of paths; each is
         hashed.

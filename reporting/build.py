@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from pipeline.calibration import read_calibration
+from pipeline.kit.calibration import read_calibration
 from reporting import figures as F
 from reporting import traces as T
 from reporting import verdict as V
@@ -162,7 +162,7 @@ def uncertainty_section(unc: pd.DataFrame, weights_lb: Mapping[str, float]) -> d
 
 
 def validation_section(vv: pd.DataFrame, weights_lb: Mapping[str, float]) -> dict:
-    """The report's V&V 20 section (``reports/<v>/validation.csv``, :func:`pipeline.validation.validation_table`):
+    """The report's V&V 20 section (``reports/<v>/validation.csv``, :func:`pipeline.uncertainty.validation.validation_table`):
     a row per measured phase, the validation phases missed beyond k u_val, the parts not computed."""
     rows, misses = [], []
     for r in vv.itertuples(index=False):

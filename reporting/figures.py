@@ -20,7 +20,7 @@ import pandas as pd  # noqa: E402
 
 #: the report's figure style. It is applied around each figure's making and its saving
 #: (:func:`styled`, ``plt.rc_context``), never to matplotlib's global settings: in Snakemake's
-#: process the kit's own figures (``pipeline.figures``) are drawn too, and their bytes must not
+#: process the kit's own figures (``pipeline.derive.figures``) are drawn too, and their bytes must not
 #: depend on whether a report was drawn in that process before them
 STYLE = {"figure.dpi": 100, "savefig.dpi": 100, "font.size": 9, "axes.grid": True,
          "grid.alpha": 0.3, "svg.hashsalt": "teardown", "path.simplify": True}

@@ -45,7 +45,7 @@ MPS_TO_MPH = 3600.0 / 1609.344
 #: the panels of a run, top to bottom: ``(id, label, kind, series)``; each series is
 #: ``(source, variable, name, decimals)``, ``source`` ``"model"`` (the trace file, variables of
 #: ``simulate.results.trace_dataset``, speeds shown in mph) or ``"test"`` (the kit's measured trace,
-#: ``pipeline.readers`` spec ``trace``). ``kind``: ``"line"``, ``"step"`` (gear) or ``"state"`` (0 / 1).
+#: ``pipeline.kit.readers`` spec ``trace``). ``kind``: ``"line"``, ``"step"`` (gear) or ``"state"`` (0 / 1).
 PANELS: tuple[tuple[str, str, str, tuple[tuple[str, str, str, int], ...]], ...] = (
     ("speed", "vehicle speed [mph]", "line", (("model", "target_speed_mph", "target", 2),
                                               ("model", "vehicle_speed_mph", "model", 2),

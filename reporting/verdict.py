@@ -218,7 +218,7 @@ def label_values(table: pd.DataFrame, reference: pd.DataFrame | None = None) -> 
     return pd.DataFrame(rows, columns=["test_weight", "source", "city_mpg", "highway_mpg", "combined_mpg", "basis"])
 
 
-#: columns of reports/<v>/uncertainty.csv the report reads (pipeline.uncertainty.summarise)
+#: columns of reports/<v>/uncertainty.csv the report reads (pipeline.uncertainty.resampling.summarise)
 SHARE_PREFIX = "share_"
 
 

@@ -8,7 +8,7 @@ The simulator's own error classes (it imports nothing from ``pipeline``):
 * :class:`SimulationError` -- well-formed inputs on which a run cannot
   proceed (the engine stalls, the state diverges).
 
-``pipeline.workflow.run`` stops a Snakemake job on either with the one-line
+``pipeline.workflow.jobs.run`` stops a Snakemake job on either with the one-line
 message, as it does on the pipeline's own errors.
 """
 

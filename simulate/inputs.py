@@ -76,7 +76,7 @@ def setup_from_dict(data: Mapping, base_dir: str | Path = ".", file="simulation.
     Parameters
     ----------
     data : mapping
-        The file's content (``pipeline.simulation_setup.simulation_setup``).
+        The file's content (``pipeline.derive.simulation_setup.simulation_setup``).
     base_dir : path
         Folder a kit's own schedule path (``cycles.<name>.schedule``) is relative to.
     file : str

@@ -1,7 +1,7 @@
 """Parameters of the bundled simulator: the ``simulation:`` block of ``vehicle.yaml``.
 
 This is the simulator's own model (it lives with the simulator); the
-pipeline imports it to validate ``vehicle.yaml`` (``pipeline.kit``) and
+pipeline imports it to validate ``vehicle.yaml`` (``pipeline.kit.schema``) and
 passes the block through to ``derived/<vehicle>/simulation.json``.
 
 Every field has a default, and its description says where the default comes

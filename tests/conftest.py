@@ -63,9 +63,9 @@ def example_study_page(malibu_report, cycles_mirror):
 def synth(tmp_path_factory):
     """synth8's nominal derived set, made by the rule scripts' calls (derive_nominal), shared by the
     uncertainty and validation tests: ``(kit, ctx, nominal_dir)``."""
-    from pipeline import uncertainty as unc
-    from pipeline.kit import load_kit
-    from pipeline.workflow_config import DEFAULTS
+    from pipeline.uncertainty import resampling as unc
+    from pipeline.kit.schema import load_kit
+    from pipeline.workflow.config import DEFAULTS
 
     root = Path(__file__).resolve().parent.parent
     kit = load_kit("synth8", root=root)

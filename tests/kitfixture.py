@@ -5,7 +5,7 @@ test passing here shows the contract is not Malibu-shaped. Values are small
 but physically consistent (the transmission points' speeds follow the ratios,
 efficiencies are below 1, motoring rows carry no fuel, the map's brake
 efficiency peaks near 0.30, the coastdown follows its road load), so they pass
-the plausibility bounds of ``pipeline/plausibility.py``.
+the plausibility bounds of ``pipeline/kit/plausibility.py``.
 """
 
 from __future__ import annotations

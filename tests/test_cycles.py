@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.cycles import SCHEDULES, check_schedule, distance_mi, obtain, parse_epa_text
+from pipeline.kit.cycles import SCHEDULES, check_schedule, distance_mi, obtain, parse_epa_text
 from pipeline.errors import PipelineError
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -1,4 +1,4 @@
-"""Tests of pipeline.engine_map: gridding, max torque, idle point, fuels, BSFC.
+"""Tests of pipeline.derive.engine_map.build: gridding, max torque, idle point, fuels, BSFC.
 
 Most expectations come from a synthetic engine whose truth the tests build
 (``truth_fuel_g_per_s``): a Willans-type fuel model with speed- and
@@ -18,9 +18,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import RegularGridInterpolator
 
-from pipeline import engine_map as em
+from pipeline.derive.engine_map import build as em
 from pipeline.errors import KitError, PipelineError
-from pipeline.workflow_config import DEFAULTS
+from pipeline.workflow.config import DEFAULTS
 
 ROOT = Path(__file__).resolve().parent.parent
 LHV_MAP = 41.047  # BRIEF: 87 AKI E10
@@ -462,8 +462,8 @@ def test_no_motoring_rows():
 
 
 def _malibu():
-    from pipeline.kit import load_kit
-    from pipeline.readers import read
+    from pipeline.kit.schema import load_kit
+    from pipeline.kit.readers import read
 
     return load_kit("malibu", ROOT), read
 

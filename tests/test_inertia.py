@@ -1,4 +1,4 @@
-"""Tests of pipeline.inertia: spin-down fit and converter inertia estimate."""
+"""Tests of pipeline.derive.inertia: spin-down fit and converter inertia estimate."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 from scipy.integrate import solve_ivp
 
-from pipeline import inertia as inr
+from pipeline.derive import inertia as inr
 from pipeline.errors import KitError, PipelineError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -106,8 +106,8 @@ def test_check_spindown_names_the_line():
 
 def test_malibu_inertias_match_brief():
     """BRIEF: 0.2 kg m2 total, converter 0.0585 kg m2, engine alone about 0.161 kg m2."""
-    from pipeline.kit import load_kit
-    from pipeline.readers import read
+    from pipeline.kit.schema import load_kit
+    from pipeline.kit.readers import read
 
     kit = load_kit("malibu", ROOT)
     df, _ = read(kit, "engine_spindown")

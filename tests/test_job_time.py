@@ -1,4 +1,4 @@
-"""Each job's log ends with its time (pipeline.workflow.run), so a build's time can be read from logs/."""
+"""Each job's log ends with its time (pipeline.workflow.jobs.run), so a build's time can be read from logs/."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import types
 import pytest
 
 from pipeline.errors import PipelineError
-from pipeline.workflow import run
+from pipeline.workflow.jobs import run
 
 
 def _smk(tmp_path):
@@ -49,7 +49,7 @@ def test_an_in_process_job_logs_its_own_lines_only(tmp_path):
     """A run: job (Snakemake's thread): its log takes its thread's records, not another thread's."""
     import threading
 
-    from pipeline.workflow import _run_here
+    from pipeline.workflow.jobs import _run_here
 
     smk, out = _smk(tmp_path)
     started, done = threading.Event(), threading.Event()
@@ -78,7 +78,7 @@ def test_an_in_process_job_logs_its_own_lines_only(tmp_path):
 
 
 def test_an_in_process_failure_names_the_problem_and_leaves_no_output(tmp_path):
-    from pipeline.workflow import JobFailed, _run_here
+    from pipeline.workflow.jobs import JobFailed, _run_here
 
     smk, out = _smk(tmp_path)
 
@@ -94,7 +94,7 @@ def test_an_in_process_failure_names_the_problem_and_leaves_no_output(tmp_path):
 
 
 def test_a_job_process_and_the_simulator_command_freeze_their_heap_at_exit():
-    """pipeline.workflow and ``python -m simulate`` freeze every object at exit (the last
+    """pipeline.workflow.jobs and ``python -m simulate`` freeze every object at exit (the last
     collections then skip them: a faster exit).
 
     A function registered before the import runs after the workflow's (atexit runs last in,
@@ -107,7 +107,7 @@ def test_a_job_process_and_the_simulator_command_freeze_their_heap_at_exit():
              "atexit.register(lambda: print('frozen', gc.get_freeze_count() > 0))\n"
              "{}\n")
     seen = {}
-    for name, body in (("workflow", "import pipeline.workflow"), ("simulate", "import simulate.__main__"),
+    for name, body in (("workflow", "import pipeline.workflow.jobs"), ("simulate", "import simulate.__main__"),
                        ("control", "import logging")):
         out = subprocess.run([sys.executable, "-c", probe.format(body)], capture_output=True, text=True,
                              check=True)

@@ -1,4 +1,4 @@
-"""The registry of kit file kinds (pipeline/kinds.py) is the one place a kind is declared, and the kit layer's
+"""The registry of kit file kinds (pipeline/kit/kinds.py) is the one place a kind is declared, and the kit layer's
 modules build on it without importing each other at import time (no circle between kit, readers,
 plausibility and calibration)."""
 
@@ -7,8 +7,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-from pipeline import kinds, kit, plausibility, readers
-from pipeline.uncertainty_sets import INPUT_KINDS
+from pipeline.kit import kinds, schema as kit, plausibility, readers
+from pipeline.uncertainty.sets import INPUT_KINDS
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -37,16 +37,18 @@ def _top_level_imports(path: Path) -> set[str]:
     out = set()
     for node in tree.body:  # module level only: an import inside a function runs at use
         if isinstance(node, ast.ImportFrom) and node.module:
-            out.add(node.module)
+            out.add(node.module)  # and a module taken from its package: ``from pipeline.kit import readers``
+            out |= {f"{node.module}.{a.name}" for a in node.names
+                    if (ROOT.joinpath(*node.module.split(".")) / f"{a.name}.py").is_file()}
         elif isinstance(node, ast.Import):
             out |= {a.name for a in node.names}
     return {m for m in out if m.startswith("pipeline")}
 
 
 def test_the_kit_layer_has_no_import_circle():
-    layer = {m: _top_level_imports(ROOT / "pipeline" / f"{m}.py") for m in
+    layer = {m: _top_level_imports(ROOT / "pipeline" / "kit" / f"{'schema' if m == 'kit' else m}.py") for m in
              ("kinds", "kit", "readers", "plausibility", "calibration")}
     assert layer["kinds"] <= {"pipeline.errors"}
-    assert not layer["kit"] & {"pipeline.readers", "pipeline.plausibility", "pipeline.calibration"}
-    assert not layer["plausibility"] & {"pipeline.kit", "pipeline.readers", "pipeline.calibration"}
-    assert not layer["calibration"] & {"pipeline.kit", "pipeline.readers", "pipeline.plausibility"}
+    assert not layer["kit"] & {"pipeline.kit.readers", "pipeline.kit.plausibility", "pipeline.kit.calibration"}
+    assert not layer["plausibility"] & {"pipeline.kit.schema", "pipeline.kit.readers", "pipeline.kit.calibration"}
+    assert not layer["calibration"] & {"pipeline.kit.schema", "pipeline.kit.readers", "pipeline.kit.plausibility"}

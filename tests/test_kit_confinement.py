@@ -18,8 +18,8 @@ import pytest
 
 from kitfixture import VEHICLE
 from pipeline.errors import KitError
-from pipeline.kit import check_vehicle_name, invalid_vehicles, load_kit, vehicles
-from pipeline.readers import validate
+from pipeline.kit.schema import check_vehicle_name, invalid_vehicles, load_kit, vehicles
+from pipeline.kit.readers import validate
 
 #: a file outside every kit, with content no message may show
 SECRET = "SECRET-LINE-OUTSIDE-THE-KIT,root:x:0:0\n1,2\n"
@@ -175,7 +175,7 @@ def test_stray_folder_is_ignored_by_discovery(tiny_kit):
 
 def test_validation_is_remembered_and_a_single_byte_change_is_caught(tiny_kit):
     """The record is keyed by content: a same-size edit with its mtime put back is still seen (ctime moves)."""
-    from pipeline.validation_cache import validate_remembered
+    from pipeline.kit.check_cache import validate_remembered
 
     cache = tiny_kit / ".snakemake" / "kit_check"
     kit = load_kit(VEHICLE, tiny_kit)
@@ -193,7 +193,7 @@ def test_validation_is_remembered_and_a_single_byte_change_is_caught(tiny_kit):
 
 
 def test_a_touched_but_unchanged_file_is_still_remembered(tiny_kit):
-    from pipeline.validation_cache import validate_remembered
+    from pipeline.kit.check_cache import validate_remembered
 
     cache = tiny_kit / ".snakemake" / "kit_check"
     kit = load_kit(VEHICLE, tiny_kit)
@@ -203,17 +203,17 @@ def test_a_touched_but_unchanged_file_is_still_remembered(tiny_kit):
 
 
 def test_an_edit_of_the_validators_revalidates(tiny_kit, monkeypatch):
-    from pipeline import validation_cache
+    from pipeline.kit import check_cache
 
     cache = tiny_kit / ".snakemake" / "kit_check"
     kit = load_kit(VEHICLE, tiny_kit)
-    validation_cache.validate_remembered(kit, cache)
-    monkeypatch.setattr(validation_cache, "validator_code_sha256", lambda: "0" * 64)
-    assert validation_cache.validate_remembered(kit, cache) == ([], False)
+    check_cache.validate_remembered(kit, cache)
+    monkeypatch.setattr(check_cache, "validator_code_sha256", lambda: "0" * 64)
+    assert check_cache.validate_remembered(kit, cache) == ([], False)
 
 
 def test_an_invalid_kit_is_never_remembered(tiny_kit):
-    from pipeline.validation_cache import cache_path, validate_remembered
+    from pipeline.kit.check_cache import cache_path, validate_remembered
 
     cache = tiny_kit / ".snakemake" / "kit_check"
     (fev(tiny_kit, "engine_map.csv")).write_text("speed_rpm\n")

@@ -16,8 +16,8 @@ import pytest
 
 from kitfixture import VEHICLE
 from pipeline.errors import KitError
-from pipeline.kit import load_kit
-from pipeline.readers import read, validate
+from pipeline.kit.schema import load_kit
+from pipeline.kit.readers import read, validate
 
 
 def fev(root: Path, name: str) -> Path:
@@ -338,7 +338,7 @@ def test_mapped_and_extra_columns_reach_the_audit_trail(tiny_kit, tmp_path):
 
 def test_scaffold_writes_a_kit_that_passes_check(tmp_path, capsys):
     from pipeline.__main__ import main
-    from pipeline.kit import KIT_FILES, OPTIONAL_FILES
+    from pipeline.kit.schema import KIT_FILES, OPTIONAL_FILES
 
     assert main(["new", "newcar", "--root", str(tmp_path), "--gears", "8"]) == 0
     for kind, (lab, name) in KIT_FILES.items():

@@ -60,9 +60,9 @@ def test_command_line_writes_under_out(tmp_path):
 
 
 def test_kit_passes_validation():
-    """pipeline.kit.load_kit and pipeline.readers.read accept every file of the kit."""
-    from pipeline.kit import KIT_FILES, load_kit
-    from pipeline.readers import read, validate
+    """pipeline.kit.schema.load_kit and pipeline.kit.readers.read accept every file of the kit."""
+    from pipeline.kit.schema import KIT_FILES, load_kit
+    from pipeline.kit.readers import read, validate
 
     kit = load_kit("malibu", root=ROOT)
     assert validate(kit) == []
@@ -398,7 +398,7 @@ def test_provenance_lists_every_file_and_the_parameter_table():
     """provenance.yaml: one entry per kit file, every generated file reconstructed with a
     notice, and exactly the generator's parameter table (origin brief or assumed)."""
     prov = yaml.safe_load((EPA / "provenance.yaml").read_text())
-    from pipeline.kit import KIT_FILES
+    from pipeline.kit.schema import KIT_FILES
 
     names = {fname for _, fname in KIT_FILES.values()}
     assert set(prov["files"]) == names

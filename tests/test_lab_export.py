@@ -20,9 +20,9 @@ import xarray as xr
 from datapaths import ROOT
 from kitgen import export
 from kitgen import synthetic as syn
-from pipeline import readers
+from pipeline.kit import readers
 from pipeline.errors import KitError
-from pipeline.kit import KIT_FILES, load_kit
+from pipeline.kit.schema import KIT_FILES, load_kit
 from pipeline.provenance import noted_columns
 
 #: the styles whose files hold the plain kit's rows as they are (not continuous stand logs)
@@ -87,8 +87,8 @@ def test_exported_kit_reads_back_as_the_plain_kit(plain_root, style, vehicle):
 
 
 def _derived(kit, out):
-    from pipeline import uncertainty as unc
-    from pipeline.workflow_config import DEFAULTS
+    from pipeline.uncertainty import resampling as unc
+    from pipeline.workflow.config import DEFAULTS
 
     return unc.derive_nominal(kit, out, unc.derivation_context(DEFAULTS, kit))
 
@@ -187,7 +187,7 @@ def test_stand_logs_recover_the_points_and_reject_the_drifting_one(plain_root, v
     back to the plain kit's points within the generator's noise, the one point whose channel drifts is rejected
     with its reason, and every window (accepted or not) is in the audit trail with its span and statistics."""
     from kitgen.export_logs import default_noise
-    from pipeline.readers import STEADY_ROLES
+    from pipeline.kit.readers import STEADY_ROLES
 
     kit, plain = load_kit(_exported(plain_root, vehicle, "stand_logs"), plain_root), load_kit(vehicle, plain_root)
     for kind in STAND_KINDS:

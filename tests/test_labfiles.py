@@ -1,4 +1,4 @@
-"""pipeline.labfiles: workbooks and MDF logs read back what kitgen.export_binary wrote.
+"""pipeline.kit.labfiles: workbooks and MDF logs read back what kitgen.export_binary wrote.
 
 Every expected value comes from the truth the test built: the frame written to a
 workbook, the arrays written into an MF4 (a linear fuel signal, so linear
@@ -20,9 +20,9 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from kitgen.export_binary import write_mf4, write_xlsx
-from pipeline import labfiles
+from pipeline.kit import labfiles
 from pipeline.errors import KitError
-from pipeline.labfiles import format_of, mdf_channels, workbook_rows
+from pipeline.kit.labfiles import format_of, mdf_channels, workbook_rows
 
 # ---------------------------------------------------------------------------
 # workbooks

@@ -1,4 +1,4 @@
-"""Delimited lab text as test cells write it (pipeline.labtext) and the reader's handling of what it finds.
+"""Delimited lab text as test cells write it (pipeline.kit.labtext) and the reader's handling of what it finds.
 
 Every expected value is the table the test wrote: the same rows come back whatever the dialect, and a file
 that can be read two ways is an error that says what to state, never a guess.
@@ -15,9 +15,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from datapaths import ROOT
-from pipeline import labtext, readers
+from pipeline.kit import labtext, readers
 from pipeline.errors import KitError
-from pipeline.kit import ColumnMap, FileSource, load_kit
+from pipeline.kit.schema import ColumnMap, FileSource, load_kit
 
 ROWS = [("1500", "45.5", "1.25", "map"), ("2000", "80.25", "2.5", "full_load"), ("2500", "-10.5", "0", "motoring")]
 

@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from pipeline.errors import KitError
-from pipeline.line_pressure import fit_piecewise_linear, line_pressure_bar, line_pressure_fit, pressure_for_gear
-from pipeline.workflow_config import DEFAULTS
+from pipeline.derive.line_pressure import fit_piecewise_linear, line_pressure_bar, line_pressure_fit, pressure_for_gear
+from pipeline.workflow.config import DEFAULTS
 
 ROOT = Path(__file__).resolve().parent.parent
 N_BREAKPOINTS = DEFAULTS.driveline.line_pressure_breakpoints  # the workflow's default
@@ -100,8 +100,8 @@ def test_bad_gear_names_line():
 
 def test_malibu_brief_pattern():
     """BRIEF: low at a braked stop; low in 4th and 6th, high in 5th under load."""
-    from pipeline.kit import load_kit
-    from pipeline.readers import read
+    from pipeline.kit.schema import load_kit
+    from pipeline.kit.readers import read
 
     kit = load_kit("malibu", root=ROOT)
     df, _ = read(kit, "line_pressure")

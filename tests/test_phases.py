@@ -7,7 +7,7 @@ import pytest
 
 from kitfixture import VEHICLE
 from pipeline.errors import KitError
-from pipeline.kit import load_kit
+from pipeline.kit.schema import load_kit
 
 
 def _yaml(root):

@@ -18,10 +18,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline import plausibility
+from pipeline.kit import plausibility
 from pipeline.errors import KitError
-from pipeline.kit import load_kit
-from pipeline.readers import read, validate
+from pipeline.kit.schema import load_kit
+from pipeline.kit.readers import read, validate
 
 ROOT = Path(__file__).resolve().parent.parent
 LBF_FT_NM = 4.4482216152605 * 0.3048  # N·m per lbf·ft (NIST SP 811)
@@ -116,7 +116,7 @@ def test_spindown_in_rad_s_is_caught_with_the_fix(tmp_path):
 
 def test_inertia_fitted_on_rad_s_speeds_is_caught_where_it_is_made(tmp_path):
     """The derived check stops the inertia rule too: the issue measured 1.58 kg m2 (true 0.165) for 1.8 L."""
-    from pipeline.inertia import fit_spindown_inertia
+    from pipeline.derive.inertia import fit_spindown_inertia
 
     root = kit_copy(tmp_path, "synth8")
     rewrite(kit_file(root, "synth8", "engine_spindown.csv"), "speed_rpm", lambda x: x / RPM_PER_RAD_S)

@@ -64,9 +64,9 @@ def test_paths_do_not_depend_on_where_the_project_sits(tmp_path, monkeypatch):
     out = tmp_path / "kit" / "o.json"
     out.write_text("{}")
     rec = provenance.record(output=out, rule="r", function="f",
-                            inputs={"raw": outside, "code": provenance.ROOT / "pipeline" / "kit.py"})
+                            inputs={"raw": outside, "code": provenance.ROOT / "pipeline" / "kit" / "schema.py"})
     assert rec["inputs"]["raw"][0]["path"] == outside.resolve().as_posix()
-    assert rec["inputs"]["code"][0]["path"] == "pipeline/kit.py"
+    assert rec["inputs"]["code"][0]["path"] == "pipeline/kit/schema.py"
     monkeypatch.chdir(tmp_path)
     assert provenance.record(output=out, rule="r", function="f", inputs={"raw": outside}
                              )["inputs"]["raw"][0]["path"] == "kit/engine_map.csv"

@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 
 from kitfixture import VEHICLE, write_kit
 from pipeline.errors import KitError
-from pipeline.kit import load_kit
-from pipeline.readers import SPECS, read_csv
+from pipeline.kit.schema import load_kit
+from pipeline.kit.readers import SPECS, read_csv
 
 cell = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=32).map(repr),
@@ -72,7 +72,7 @@ def test_reader_never_crashes_and_never_lets_bad_values_through(tmp_path_factory
        unit=st.sampled_from(["g/s", "kg/h", "g/h", "lb/h"]))
 def test_unit_conversion_round_trips(tmp_path_factory, values, unit):
     """A fuel column written in any supported unit reads back in g/s (inverse of the factor)."""
-    from pipeline.kit import ColumnMap
+    from pipeline.kit.schema import ColumnMap
     from pipeline.units import conversion
 
     kit, root = _kit(tmp_path_factory)

@@ -53,11 +53,11 @@ def stage_outputs(tmp: Path) -> dict:
     fig, ax = plt.subplots()
     ax.plot([0, 1], [0, 1])
     write_png(tmp / "engine_fuel_map.png", fig)
-    write_provenance(tmp / "engine_fuel_map.png", rule="engine_figures", function="pipeline.engine_map.plot",
+    write_provenance(tmp / "engine_fuel_map.png", rule="engine_figures", function="pipeline.derive.engine_map.build.plot",
                      inputs={"raw": raw})
     nc = tmp / "engine.nc"
     nc.write_text("x")
-    write_provenance(nc, rule="engine_map", function="pipeline.engine_map.grid_fuel_map", inputs={"raw": raw},
+    write_provenance(nc, rule="engine_map", function="pipeline.derive.engine_map.build.grid_fuel_map", inputs={"raw": raw},
                      params={"grid": 50}, events=[Event("dropped", "engine_map.csv line 57", "derated: throttle 91 %")])
     (tmp / "provenance.yaml").write_text(
         "files:\n  engine_map.csv: {status: reconstructed, notice: 'modelled, not measured'}\n"

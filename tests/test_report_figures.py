@@ -86,7 +86,7 @@ def test_fuel_histograms_draw_inside_their_margins(scale):
 def test_report_figures_leave_matplotlib_settings_alone():
     """Importing the report's figures and drawing one changes no global matplotlib setting.
 
-    In Snakemake's process the kit's figures (pipeline.figures, matplotlib's defaults) are
+    In Snakemake's process the kit's figures (pipeline.derive.figures, matplotlib's defaults) are
     drawn beside the report's; a style set globally would change their bytes after a report
     had run in that process. A new process, so the module is imported for the first time.
     """

@@ -11,7 +11,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from pipeline.errors import KitError, PipelineError
-from pipeline.road_load import (
+from pipeline.derive.road_load import (
     fit_coastdown_offsets,
     road_load_force_N,
     road_load_part,
@@ -19,7 +19,7 @@ from pipeline.road_load import (
     wheel_spin_force_N,
 )
 from pipeline.units import LB_TO_KG, MPH_TO_MPS
-from pipeline.workflow_config import DEFAULTS
+from pipeline.workflow.config import DEFAULTS
 
 ROOT = Path(__file__).resolve().parent.parent
 RATIOS = [3.5, 2.0, 1.3, 1.0, 0.8]
@@ -127,12 +127,12 @@ def test_bad_inputs():
 def test_malibu_offsets_brief():
     """BRIEF: 2.50 N off A and 0.750 N/(m/s) off B, from the kit's raw files through the whole chain (the
     coasting engine torque from the stand's motoring points, as the rule takes it from engine.nc)."""
-    from pipeline.kit import load_kit
-    from pipeline.line_pressure import line_pressure_fit
-    from pipeline.readers import read
-    from pipeline.road_load import coast_spin_force
-    from pipeline.tire import rolling_radius_m
-    from pipeline.transmission import transmission_tables
+    from pipeline.kit.schema import load_kit
+    from pipeline.derive.line_pressure import line_pressure_fit
+    from pipeline.kit.readers import read
+    from pipeline.derive.road_load import coast_spin_force
+    from pipeline.derive.tire import rolling_radius_m
+    from pipeline.derive.transmission import transmission_tables
 
     kit = load_kit("malibu", root=ROOT)
     tr = kit.config.transmission
@@ -180,7 +180,7 @@ def test_two_runs_at_one_weight():
 
 def test_split_runs_by_run_number_and_clock():
     """Hand check: runs split where the run number changes (clock running on) and where time restarts."""
-    from pipeline.road_load import split_runs
+    from pipeline.derive.road_load import split_runs
 
     parts = split_runs([0.0, 1.0, 2.0, 3.0, 4.0, 0.0, 1.0], run=[1, 1, 1, 2, 2, 2, 2])
     assert [p.tolist() for p in parts] == [[0, 1, 2], [3, 4], [5, 6]]

@@ -38,10 +38,10 @@ simulation:
 
 def _write_contract(root):
     """What the pipeline's simulation_setup and targets rules write for the kit at ``root``."""
-    from pipeline.kit import load_kit
+    from pipeline.kit.schema import load_kit
     from pipeline.provenance import write_json, write_text
-    from pipeline.simulation_setup import simulation_setup
-    from pipeline.targets import kit_trace_targets, targets_csv, targets_table
+    from pipeline.derive.simulation_setup import simulation_setup
+    from pipeline.derive.targets import kit_trace_targets, targets_csv, targets_table
 
     kit = load_kit("fixkit", root=root)
     d = root / "derived" / "fixkit"
@@ -147,7 +147,7 @@ def test_measured_trace_replaces_the_schedule(project):
 
 def test_trace_target_resamples_to_its_median_step():
     """Samples at 0, 0.5, 1.0, 1.5 s of 0, 1, 2, 3 mph: step 0.5 s, speeds × 0.44704 m/s per mph."""
-    from pipeline.targets import trace_target
+    from pipeline.derive.targets import trace_target
 
     step, v = trace_target([0.0, 0.5, 1.0, 1.5], [0.0, 1.0, 2.0, 3.0])
     assert step == 0.5

@@ -1,4 +1,4 @@
-"""Steady points from continuous stand logs (pipeline.steady_state) against logs whose truth the test built.
+"""Steady points from continuous stand logs (pipeline.kit.steady_state) against logs whose truth the test built.
 
 Every log here comes from :func:`kitgen.export_logs.stand_log` run on known
 steady points (synth8's own stand files, or points a test writes), so the
@@ -24,7 +24,7 @@ from pydantic import ValidationError
 from conftest import ROOT
 from kitgen.export_logs import Drift, default_noise, stand_log
 from pipeline.errors import KitError
-from pipeline.steady_state import SteadyCriteria, find_steady_points
+from pipeline.kit.steady_state import SteadyCriteria, find_steady_points
 
 SYNTH8 = ROOT / "raw" / "fev" / "synth8"
 

@@ -268,8 +268,8 @@ def test_accessory_and_meter_recovered(project):
 SIMULATE = """
 import json, sys
 from pathlib import Path
-from pipeline.kit import load_kit
-from pipeline.simulation_setup import simulation_setup
+from pipeline.kit.schema import load_kit
+from pipeline.derive.simulation_setup import simulation_setup
 from simulate import inputs, results
 setup, params = inputs.setup_from_dict(simulation_setup(load_kit(sys.argv[1], ".")))
 derived = inputs.load_derived(sys.argv[2], setup, params)
@@ -307,12 +307,12 @@ def test_mpg_with_derived_inputs_matches_truth(project):
 
 
 def test_derive_nominal_equals_the_workflow(project, tmp_path):
-    """pipeline.uncertainty.derive_nominal (the rules' calls, no Snakemake) makes what the workflow made."""
+    """pipeline.uncertainty.resampling.derive_nominal (the rules' calls, no Snakemake) makes what the workflow made."""
     root = project.root
     sys.path.insert(0, str(root))
-    from pipeline import uncertainty as unc
-    from pipeline.kit import load_kit
-    from pipeline.workflow_config import DEFAULTS
+    from pipeline.uncertainty import resampling as unc
+    from pipeline.kit.schema import load_kit
+    from pipeline.workflow.config import DEFAULTS
 
     kit = load_kit(VEHICLE, root=root)
     out = unc.derive_nominal(kit, tmp_path / "nominal", unc.derivation_context(DEFAULTS, kit))

@@ -142,7 +142,7 @@ def test_kit_is_small():
 
 def test_every_value_and_file_is_labelled_synthetic():
     """Every vehicle.yaml value names a ``synthetic:`` source; provenance.yaml marks every file synthetic."""
-    from pipeline.kit import KIT_FILES, Quantity, load_kit
+    from pipeline.kit.schema import KIT_FILES, Quantity, load_kit
 
     kit = load_kit(VEHICLE, ROOT)
     sources = []
@@ -172,7 +172,7 @@ def test_every_value_and_file_is_labelled_synthetic():
 def test_kit_differs_from_the_malibu_where_issue_8_asks():
     """Another engine, converter, gearbox and tire, SI road-load keys (the Malibu: 6 speeds, 2.89, 215/60R16)."""
     from kitgen import synthetic as syn
-    from pipeline.kit import load_kit
+    from pipeline.kit.schema import load_kit
 
     cfg = load_kit(VEHICLE, ROOT).config
     assert cfg.transmission.n_gears == 8
@@ -190,9 +190,9 @@ def test_accessory_log_mean_is_the_truth():
 
     Rounding: current to 0.01 A at 14.2 V is ±0.07 W per sample, far below 0.05 %.
     """
-    from pipeline.accessories import mean_electrical_power_W
-    from pipeline.kit import load_kit
-    from pipeline.readers import read
+    from pipeline.derive.accessories import mean_electrical_power_W
+    from pipeline.kit.schema import load_kit
+    from pipeline.kit.readers import read
 
     df, _ = read(load_kit(VEHICLE, ROOT), "accessory_load")
     mean_W, per_test = mean_electrical_power_W(df)
@@ -211,8 +211,8 @@ def truth_dir(tmp_path_factory):
 
 def test_truth_files_load_in_the_simulator(truth_dir):
     """The truth is in the derived files' format: the simulator's reader accepts it and builds a model."""
-    from pipeline.kit import load_kit
-    from pipeline.simulation_setup import simulation_setup
+    from pipeline.kit.schema import load_kit
+    from pipeline.derive.simulation_setup import simulation_setup
     from simulate import inputs
 
     setup, params = inputs.setup_from_dict(simulation_setup(load_kit(VEHICLE, ROOT)))
@@ -239,7 +239,7 @@ def test_truth_engine_invariants(truth_dir):
     """
     from kitgen import engine_model as em
     from kitgen import synthetic as syn
-    from pipeline.kit import load_kit
+    from pipeline.kit.schema import load_kit
 
     with xr.open_dataset(truth_dir / "engine.nc", engine="netcdf4") as ds:
         fuel = ds["fuel_g_per_s"].values
@@ -303,7 +303,7 @@ def test_noise_refusal_scan_names_the_refusing_bound(tmp_path, monkeypatch):
     to 0.99 for the test, the scan names that bound; the 10-speed variant at seed 14 validates too."""
     import dataclasses
 
-    from pipeline import plausibility
+    from pipeline.kit import plausibility
 
     scan = _noise_refusals()
     assert scan.refusals(14, None, tmp_path) == []

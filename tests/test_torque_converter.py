@@ -9,10 +9,10 @@ import pandas as pd
 import pytest
 
 from pipeline.errors import KitError
-from pipeline.kit import TorqueConverter
-from pipeline.torque_converter import converter_table as _converter_table
-from pipeline.torque_converter import k_factor, mirror_backdrive
-from pipeline.workflow_config import DEFAULTS
+from pipeline.kit.schema import TorqueConverter
+from pipeline.derive.torque_converter import converter_table as _converter_table
+from pipeline.derive.torque_converter import k_factor, mirror_backdrive
+from pipeline.workflow.config import DEFAULTS
 
 ROOT = Path(__file__).resolve().parent.parent
 # the workflow's method settings and a kit's default converter constants (vehicle.yaml keys left out)
@@ -107,8 +107,8 @@ def test_bad_speed_ratio_names_line():
 
 def test_malibu_converter_physics():
     """Physics: K grows from stall towards coupling in drive; all values finite and positive."""
-    from pipeline.kit import load_kit
-    from pipeline.readers import read
+    from pipeline.kit.schema import load_kit
+    from pipeline.kit.readers import read
 
     df, meta = read(load_kit("malibu", root=ROOT), "torque_converter")
     ds, _ = converter_table(df, file=meta["file"])
@@ -135,7 +135,7 @@ def test_torque_ratio_held_where_the_converter_would_create_energy():
     """Nodes SR 0.9, 0.95, 1 with TR 1.2, 1.08, 1.02 (efficiencies 1.08, 1.026, 1.02): each is held
     at 1 / (next SR), 1/0.95 = 1.0526 and 1/1 = 1, and at SR 1 at 1; then TR·SR <= 1 everywhere
     between the nodes too (checked densely), and nothing changes on a table that creates no energy."""
-    from pipeline.torque_converter import hold_efficiency_at_most_one
+    from pipeline.derive.torque_converter import hold_efficiency_at_most_one
 
     sr = np.array([0.0, 0.9, 0.95, 1.0, 1.5])
     tr = np.array([2.0, 1.2, 1.08, 1.02, 0.98])

@@ -10,8 +10,8 @@ import pytest
 
 from pipeline.errors import KitError, PipelineError
 from pipeline.provenance import write_netcdf
-from pipeline.transmission import interp_spin_loss_Nm, total_efficiency, transmission_tables
-from pipeline.workflow_config import DEFAULTS
+from pipeline.derive.transmission import interp_spin_loss_Nm, total_efficiency, transmission_tables
+from pipeline.workflow.config import DEFAULTS
 
 ROOT = Path(__file__).resolve().parent.parent
 RATIOS = [3.5, 2.0, 1.3, 1.0, 0.8]  # a synthetic 5-speed: nothing may assume six gears
@@ -174,8 +174,8 @@ def test_malibu_tables_physics():
     """Physics on the Malibu kit: efficiency in (0, 1], pump ≤ spin, finite everywhere; the tables rebuild the
     stand's total efficiency to within its scatter (mean 0.25 points, 95 % of points 0.75 points: the stand's
     25 Nm points scatter by about 1 point between their 5 and 10 bar repeats, which the table averages)."""
-    from pipeline.kit import load_kit
-    from pipeline.readers import read
+    from pipeline.kit.schema import load_kit
+    from pipeline.kit.readers import read
 
     kit = load_kit("malibu", root=ROOT)
     e, _ = read(kit, "trans_efficiency")

@@ -1,4 +1,4 @@
-"""Uncertainty (pipeline/uncertainty.py): the bootstraps, the rederivation, the summary, the report's use.
+"""Uncertainty (pipeline/uncertainty/resampling.py): the bootstraps, the rederivation, the summary, the report's use.
 
 Expected values and their sources:
 
@@ -34,8 +34,8 @@ import xarray as xr
 
 ROOT = Path(__file__).resolve().parent.parent
 
-from pipeline import uncertainty as unc  # noqa: E402
-from pipeline.readers import read  # noqa: E402
+from pipeline.uncertainty import resampling as unc  # noqa: E402
+from pipeline.kit.readers import read  # noqa: E402
 
 
 def test_residual_bootstrap_slope_variance_is_s2_over_sxx():

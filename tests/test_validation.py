@@ -1,4 +1,4 @@
-"""The V&V 20 comparison (pipeline/validation.py): u_D, u_num, u_method, u_val and the verdict.
+"""The V&V 20 comparison (pipeline/uncertainty/validation.py): u_D, u_num, u_method, u_val and the verdict.
 
 Expected values and their sources:
 
@@ -24,9 +24,9 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from pipeline import uncertainty as unc
-from pipeline import validation as val
-from pipeline.readers import read
+from pipeline.uncertainty import resampling as unc
+from pipeline.uncertainty import validation as val
+from pipeline.kit.readers import read
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -8,11 +8,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.accessories import accessory_part, engine_accessory_load_W, mean_electrical_power_W
+from pipeline.derive.accessories import accessory_part, engine_accessory_load_W, mean_electrical_power_W
 from pipeline.errors import KitError, PipelineError
-from pipeline.fuel_meter import fuel_meter_part, fuel_meter_ratio
-from pipeline.shifts import isotonic_increasing, shift_table
-from pipeline.tire import parse_tire_size, rolling_radius_m, unloaded_radius_m
+from pipeline.derive.fuel_meter import fuel_meter_part, fuel_meter_ratio
+from pipeline.derive.shifts import isotonic_increasing, shift_table
+from pipeline.derive.tire import parse_tire_size, rolling_radius_m, unloaded_radius_m
 
 ROOT = Path(__file__).resolve().parent.parent
 MALIBU = ROOT / "raw" / "epa" / "malibu" / "vehicle.yaml"
@@ -169,8 +169,8 @@ def test_shift_table_bad_gear():
 
 def test_malibu_fuel_meter_and_accessories_brief():
     """BRIEF: meter reads 96.56 % of bag fuel (R² 0.9999); electrical load 491 W."""
-    from pipeline.kit import load_kit
-    from pipeline.readers import read
+    from pipeline.kit.schema import load_kit
+    from pipeline.kit.readers import read
 
     kit = load_kit("malibu", root=ROOT)
     df, meta = read(kit, "fuel_meter")

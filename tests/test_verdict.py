@@ -17,10 +17,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from kitfixture import VEHICLE
-from pipeline.calibration import FittedParameter, Selector, assign_roles, read_calibration
+from pipeline.kit.calibration import FittedParameter, Selector, assign_roles, read_calibration
 from pipeline.errors import KitError
-from pipeline.kit import load_kit
-from pipeline.readers import read, validate
+from pipeline.kit.schema import load_kit
+from pipeline.kit.readers import read, validate
 from reporting import verdict as V
 
 ROOT = Path(__file__).resolve().parent.parent

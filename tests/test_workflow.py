@@ -115,7 +115,7 @@ def test_editing_a_method_reruns_the_rules_that_use_it(tmp_path, cycles_mirror):
     """Snakemake does not see imported modules; each rule lists its code as input, so an edit reruns it."""
     work = project_copy(tmp_path)
     assert run(work, cycles_mirror, f"derived/{VEHICLE}/vehicle.json").returncode == 0
-    with open(work / "pipeline" / "shifts.py", "a", encoding="utf-8") as f:
+    with open(work / "pipeline" / "derive" / "shifts.py", "a", encoding="utf-8") as f:
         f.write("\n# an edit\n")
     r = run(work, cycles_mirror, f"derived/{VEHICLE}/vehicle.json", extra=["-n"])
     out = r.stdout + r.stderr
@@ -290,7 +290,7 @@ def test_a_failed_fetch_keeps_the_cached_schedule(tmp_path, cycles_mirror):
     r = subprocess.run([str(exe), "--cores", "1", "-n", target], cwd=work, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and "Nothing to be done" in r.stdout + r.stderr, r.stdout + r.stderr
     # a real rerun (its code changed) whose fetch fails: an empty mirror folder stands for being offline
-    with open(work / "pipeline" / "cycles.py", "a", encoding="utf-8") as f:
+    with open(work / "pipeline" / "kit" / "cycles.py", "a", encoding="utf-8") as f:
         f.write("\n# an edit\n")
     (tmp_path / "empty").mkdir()
     r = run(work, tmp_path / "empty", target)

@@ -1,4 +1,4 @@
-"""The workflow configuration model (pipeline/workflow_config.py) and the kit's converter constants.
+"""The workflow configuration model (pipeline/workflow/config.py) and the kit's converter constants.
 
 Expected values: the study's numbers as the BRIEF gives them (converter
 back-drive torque ratio 0.98, K raised 70 %, K at SR 1 = 7.5 x the highest
@@ -14,10 +14,10 @@ import pytest
 import yaml
 
 from conftest import ROOT
-from pipeline import engine_map as em
-from pipeline.kit import TorqueConverter
-from pipeline.torque_converter import converter_table
-from pipeline.workflow_config import DEFAULTS, WorkflowConfig, workflow_config
+from pipeline.derive.engine_map import build as em
+from pipeline.kit.schema import TorqueConverter
+from pipeline.derive.torque_converter import converter_table
+from pipeline.workflow.config import DEFAULTS, WorkflowConfig, workflow_config
 
 
 def _required_keywords(fn) -> set[str]:
@@ -39,7 +39,7 @@ def test_grid_params_are_exactly_what_build_engine_map_requires():
 
 
 def test_transmission_params_are_what_transmission_tables_requires():
-    from pipeline.transmission import transmission_tables
+    from pipeline.derive.transmission import transmission_tables
 
     assert set(DEFAULTS.driveline.transmission_params()) == _required_keywords(transmission_tables)
 
@@ -97,7 +97,7 @@ def test_kit_converter_constants_are_validated():
 
 def test_both_example_kits_declare_the_studys_converter_constants():
     """The Malibu and synth8 kits give all four with a source, so neither relies on a default."""
-    from pipeline.kit import load_kit
+    from pipeline.kit.schema import load_kit
 
     for vehicle in ("malibu", "synth8"):
         tc = load_kit(vehicle, root=ROOT).config.torque_converter

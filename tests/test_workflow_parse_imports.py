@@ -4,9 +4,9 @@ Every ``snakemake`` invocation, a no-op included, runs the top-level imports of
 the ``Snakefile`` and ``workflow/rules/*.smk`` before it decides anything, so a
 heavy module there is paid by every build: ``simulate.sweep`` (numba, the
 simulator core) cost about 0.3 s of a 1.9 s no-op, the resampling code of
-``pipeline.uncertainty`` about 0.6 s. Rule code imports those in its jobs;
+``pipeline.uncertainty.resampling`` about 0.6 s. Rule code imports those in its jobs;
 what the rules read at parse time lives in light modules
-(``pipeline.uncertainty_sets``, ``simulate.study_file``).
+(``pipeline.uncertainty.sets``, ``simulate.study_file``).
 
 What is checked, from the files themselves: every top-level import statement of
 the Snakefile and the rule files, run in a new process, loads none of
@@ -46,7 +46,7 @@ def parse_time_imports() -> list[str]:
 
 def test_the_rules_import_no_heavy_module_at_parse_time():
     statements = parse_time_imports()
-    assert any("pipeline.kit" in s for s in statements), statements  # the parser found the imports
+    assert any("pipeline.kit.schema" in s for s in statements), statements  # the parser found the imports
     code = "\n".join(["import sys", *statements,
                       f"print(' '.join(m for m in {HEAVY!r} if m in sys.modules))"])
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)

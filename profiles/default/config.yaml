@@ -1,6 +1,6 @@
 # Snakemake reads this profile automatically when run from the project folder.
 cores: 2
-# run: jobs (the derivations, pipeline.workflow.in_process) in Snakemake's own threads, not a
+# run: jobs (the derivations, pipeline.workflow.jobs.in_process) in Snakemake's own threads, not a
 # Snakemake process each: their imports are paid once a build
 force-use-threads: true
 rerun-triggers: [mtime, params, input, software-env, code]

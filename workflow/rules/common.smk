@@ -5,20 +5,20 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(workflow.basedir).resolve()))
 
-from pipeline.kit import STANDARD_CYCLES, invalid_vehicles, load_kit, vehicles as _kit_vehicles  # noqa: E402
-from pipeline.workflow import in_process  # noqa: E402,F401  (the run: rules' body)
+from pipeline.kit.schema import STANDARD_CYCLES, invalid_vehicles, load_kit, vehicles as _kit_vehicles  # noqa: E402
+from pipeline.workflow.jobs import in_process  # noqa: E402,F401  (the run: rules' body)
 from snakemake.exceptions import WorkflowError  # noqa: E402
 
-# kits whose folder names are valid kit names (pipeline.kit.VEHICLE_NAME); any other folder is ignored,
+# kits whose folder names are valid kit names (pipeline.kit.schema.VEHICLE_NAME); any other folder is ignored,
 # so a stray raw/epa/a(b/ cannot break the targets of the others
 VEHICLES = _kit_vehicles(".")
 for _bad in invalid_vehicles("."):
     print(f"warning: raw/*/{_bad}/ ignored: not a kit name (letters, digits, '_' and '-')", file=sys.stderr)
 
 # modules every derivation relies on: an edit to any of them reruns the rules
-CORE_CODE = ["pipeline/kit.py", "pipeline/readers.py", "pipeline/labtext.py", "pipeline/labfiles.py",
-             "pipeline/steady_state.py", "pipeline/units.py", "pipeline/provenance.py",
-             "pipeline/errors.py", "pipeline/plausibility.py", "simulate/errors.py", "simulate/files.py"]
+CORE_CODE = ["pipeline/kit/schema.py", "pipeline/kit/readers.py", "pipeline/kit/labtext.py", "pipeline/kit/labfiles.py",
+             "pipeline/kit/steady_state.py", "pipeline/units.py", "pipeline/provenance.py",
+             "pipeline/errors.py", "pipeline/kit/plausibility.py", "simulate/errors.py", "simulate/files.py"]
 
 
 wildcard_constraints:
@@ -32,7 +32,7 @@ wildcard_constraints:
 # on would rerun everything after any raw-file edit; this way a change to one raw file reruns only
 # the rules that read it.) The kit_check rule still writes the record of the kit's file hashes.
 # A kit that passed is remembered in .snakemake/kit_check/<vehicle>.json, keyed by the hashes of its
-# files and of the validators' code (pipeline/validation_cache.py): a no-op run reads no kit file.
+# files and of the validators' code (pipeline/kit/check_cache.py): a no-op run reads no kit file.
 KIT_CHECK_FILE = "derived/{vehicle}/kit_check.json"
 _VALID_KITS = {}
 
@@ -41,7 +41,7 @@ def validated_kit(vehicle):
     """The loaded kit, once it passes the whole contract (cached for this invocation and across them)."""
     if vehicle not in _VALID_KITS:
         from pipeline.errors import KitError
-        from pipeline.validation_cache import validate_remembered
+        from pipeline.kit.check_cache import validate_remembered
 
         try:
             kit = load_kit(vehicle)
@@ -79,7 +79,7 @@ def kit_file(kind):
 
 def kit_files_present(wildcards):
     """Every file of the kit that exists (optional ones only when present)."""
-    from pipeline.kit import KIT_FILES
+    from pipeline.kit.schema import KIT_FILES
 
     kit = validated_kit(wildcards.vehicle)
     paths = [p for kind in KIT_FILES for p in kit.paths(kind, must_match=False)]

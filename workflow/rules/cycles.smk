@@ -14,7 +14,7 @@
 
 rule cycle:
     input:
-        code=code("pipeline/cycles.py", "workflow/scripts/cycle.py"),
+        code=code("pipeline/kit/cycles.py", "workflow/scripts/cycle.py"),
     output:
         csv=update("derived/cycles/{cycle}.csv"),
         prov=update("derived/cycles/{cycle}.csv.prov.json"),

@@ -1,7 +1,7 @@
 # Driveline and vehicle inputs (issue 5): transmission, torque converter,
 # line pressure, road load, shifts, accessories, fuel meter, rolling radius.
 # Methods: docs/driveline.md. Parameters: the validated config["driveline"] block
-# (WORKFLOW_CONFIG.driveline, defaults in pipeline/workflow_config.py).
+# (WORKFLOW_CONFIG.driveline, defaults in pipeline/workflow/config.py).
 
 DRIVELINE = WORKFLOW_CONFIG.driveline
 
@@ -11,7 +11,7 @@ rule driveline_fuel_meter:
         kit_check=KIT_CHECK,
         data=kit_file("fuel_meter"),
         vehicle=kit_file("vehicle"),
-        code=code("pipeline/chain.py", "pipeline/fuel_meter.py", "workflow/scripts/driveline_fuel_meter.py"),
+        code=code("pipeline/derive/chain.py", "pipeline/derive/fuel_meter.py", "workflow/scripts/driveline_fuel_meter.py"),
     output:
         part="derived/{vehicle}/parts/fuel_meter.json",
         prov="derived/{vehicle}/parts/fuel_meter.json.prov.json",
@@ -25,7 +25,7 @@ rule driveline_rolling_radius:
     input:
         kit_check=KIT_CHECK,
         vehicle=kit_file("vehicle"),
-        code=code("pipeline/tire.py", "workflow/scripts/driveline_rolling_radius.py"),
+        code=code("pipeline/derive/tire.py", "workflow/scripts/driveline_rolling_radius.py"),
     output:
         part="derived/{vehicle}/parts/rolling_radius.json",
         prov="derived/{vehicle}/parts/rolling_radius.json.prov.json",
@@ -42,7 +42,7 @@ rule driveline_accessories:
         kit_check=KIT_CHECK,
         data=kit_file("accessory_load"),
         vehicle=kit_file("vehicle"),
-        code=code("pipeline/chain.py", "pipeline/accessories.py", "workflow/scripts/driveline_accessories.py"),
+        code=code("pipeline/derive/chain.py", "pipeline/derive/accessories.py", "workflow/scripts/driveline_accessories.py"),
     output:
         part="derived/{vehicle}/parts/accessories.json",
         prov="derived/{vehicle}/parts/accessories.json.prov.json",
@@ -57,7 +57,7 @@ rule driveline_shift_table:
         kit_check=KIT_CHECK,
         data=kit_file("shift_points"),
         vehicle=kit_file("vehicle"),
-        code=code("pipeline/shifts.py", "pipeline/figures.py",
+        code=code("pipeline/derive/shifts.py", "pipeline/derive/figures.py",
                   "workflow/scripts/driveline_shift_table.py"),
     output:
         part="derived/{vehicle}/parts/shift_table.json",
@@ -75,7 +75,7 @@ rule driveline_line_pressure:
         kit_check=KIT_CHECK,
         data=kit_file("line_pressure"),
         vehicle=kit_file("vehicle"),
-        code=code("pipeline/chain.py", "pipeline/line_pressure.py", "pipeline/figures.py",
+        code=code("pipeline/derive/chain.py", "pipeline/derive/line_pressure.py", "pipeline/derive/figures.py",
                   "workflow/scripts/driveline_line_pressure.py"),
     output:
         part="derived/{vehicle}/parts/line_pressure.json",
@@ -95,7 +95,7 @@ rule driveline_torque_converter:
         kit_check=KIT_CHECK,
         data=kit_file("torque_converter"),
         vehicle=kit_file("vehicle"),
-        code=code("pipeline/chain.py", "pipeline/torque_converter.py", "pipeline/figures.py",
+        code=code("pipeline/derive/chain.py", "pipeline/derive/torque_converter.py", "pipeline/derive/figures.py",
                   "workflow/scripts/driveline_torque_converter.py"),
     output:
         nc="derived/{vehicle}/torque_converter.nc",
@@ -117,7 +117,7 @@ rule driveline_transmission:
         spin=kit_file("trans_spin_loss"),
         line_pressure=kit_file("line_pressure"),
         vehicle=kit_file("vehicle"),
-        code=code("pipeline/chain.py", "pipeline/transmission.py", "pipeline/figures.py",
+        code=code("pipeline/derive/chain.py", "pipeline/derive/transmission.py", "pipeline/derive/figures.py",
                   "workflow/scripts/driveline_transmission.py"),
     output:
         nc="derived/{vehicle}/transmission.nc",
@@ -144,8 +144,8 @@ rule driveline_road_load:
         engine="derived/{vehicle}/engine.nc",
         line_pressure="derived/{vehicle}/parts/line_pressure.json",
         rolling_radius="derived/{vehicle}/parts/rolling_radius.json",
-        code=code("pipeline/chain.py", "pipeline/road_load.py", "pipeline/transmission.py", "pipeline/line_pressure.py",
-                  "pipeline/figures.py",
+        code=code("pipeline/derive/chain.py", "pipeline/derive/road_load.py", "pipeline/derive/transmission.py", "pipeline/derive/line_pressure.py",
+                  "pipeline/derive/figures.py",
                   "workflow/scripts/driveline_road_load.py"),
     output:
         part="derived/{vehicle}/parts/road_load.json",

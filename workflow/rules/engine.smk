@@ -1,6 +1,6 @@
 # Engine inputs (issue 4): gridded fuel map, max torque, motoring, idle point, inertia.
 # Methods and parameters: docs/engine.md. Parameters: the validated config["engine"] block
-# (WORKFLOW_CONFIG.engine, defaults in pipeline/workflow_config.py).
+# (WORKFLOW_CONFIG.engine, defaults in pipeline/workflow/config.py).
 
 def _engine_fuel_meter(wildcards):
     """The meter/bag ratio is needed only when the kit's idle fuel came from the car's fuel meter."""
@@ -14,7 +14,7 @@ rule engine_inertia:
         kit_check=KIT_CHECK,
         spindown=kit_file("engine_spindown"),
         vehicle=kit_file("vehicle"),
-        code=code("pipeline/chain.py", "pipeline/inertia.py", "pipeline/figures.py",
+        code=code("pipeline/derive/chain.py", "pipeline/derive/inertia.py", "pipeline/derive/figures.py",
                   "workflow/scripts/engine_inertia.py"),
     output:
         part="derived/{vehicle}/parts/inertia.json",
@@ -37,7 +37,7 @@ rule engine_map:
         vehicle=kit_file("vehicle"),
         fuel_meter=_engine_fuel_meter,
         inertia="derived/{vehicle}/parts/inertia.json",
-        code=code("pipeline/chain.py", "pipeline/engine_map.py", "workflow/scripts/engine_map.py"),
+        code=code("pipeline/derive/chain.py", "pipeline/derive/engine_map/build.py", "workflow/scripts/engine_map.py"),
     output:
         nc="derived/{vehicle}/engine.nc",
         prov="derived/{vehicle}/engine.nc.prov.json",
@@ -56,7 +56,7 @@ rule engine_figures:
         prov="derived/{vehicle}/engine.nc.prov.json",
         engine_map=kit_file("engine_map"),
         wot_dyno=kit_file("wot_dyno"),
-        code=code("pipeline/figures.py",
+        code=code("pipeline/derive/figures.py",
                   "workflow/scripts/engine_figures.py"),
     output:
         fuel="derived/{vehicle}/figures/engine_fuel_map.png",

@@ -36,7 +36,7 @@ rule test_results:
         results=kit_optional("test_results"),
         declaration=kit_provenance_yaml,
         vehicle=kit_file("vehicle"),
-        code=code("workflow/scripts/test_results.py", "pipeline/calibration.py"),
+        code=code("workflow/scripts/test_results.py", "pipeline/kit/calibration.py"),
     output:
         csv="derived/{vehicle}/test_results.csv",
         prov="derived/{vehicle}/test_results.csv.prov.json",

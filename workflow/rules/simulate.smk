@@ -26,7 +26,7 @@ COMPILE_PARTS = ["audit", "gears"]
 
 rule simulator_compile_part:
     input:
-        code=JIT_CODE + ["pipeline/workflow.py", "pipeline/errors.py", "workflow/scripts/simulator_compile.py"],
+        code=JIT_CODE + ["pipeline/workflow/jobs.py", "pipeline/errors.py", "workflow/scripts/simulator_compile.py"],
     output:
         stamp="build/simulator_compiled_{part}.json",
     wildcard_constraints:
@@ -42,7 +42,7 @@ rule simulator_compile_part:
 
 rule simulator_compile:
     input:
-        code=JIT_CODE + ["pipeline/workflow.py", "pipeline/errors.py", "workflow/scripts/simulator_compile.py"],
+        code=JIT_CODE + ["pipeline/workflow/jobs.py", "pipeline/errors.py", "workflow/scripts/simulator_compile.py"],
         parts=expand("build/simulator_compiled_{part}.json", part=COMPILE_PARTS),
     output:
         stamp=COMPILED,
@@ -62,7 +62,7 @@ rule simulation_setup:
     input:
         kit_check=KIT_CHECK,
         vehicle_yaml=lambda w: str(load_kit(w.vehicle).path("vehicle")),
-        code=code("pipeline/simulation_setup.py", "workflow/scripts/simulation_setup.py"),
+        code=code("pipeline/derive/simulation_setup.py", "workflow/scripts/simulation_setup.py"),
     output:
         setup="derived/{vehicle}/simulation.json",
     params:
@@ -87,7 +87,7 @@ rule targets:
         kit_check=KIT_CHECK,
         vehicle_yaml=lambda w: str(load_kit(w.vehicle).path("vehicle")),
         traces=_trace_inputs,
-        code=code("pipeline/targets.py", "workflow/scripts/targets.py"),
+        code=code("pipeline/derive/targets.py", "workflow/scripts/targets.py"),
     output:
         targets="derived/{vehicle}/targets.csv",
     params:

@@ -2,14 +2,14 @@
 # the simulator -> reports/<vehicle>/uncertainty.csv. One joint set (every input resampled) gives the
 # interval; one set per input (only it resampled) gives its share of the variance. Each set runs in
 # batches of replicates, one Snakemake job each, so the work scales out like a study's batches.
-# Settings: the validated config["uncertainty"] block (pipeline/workflow_config.py).
+# Settings: the validated config["uncertainty"] block (pipeline/workflow/config.py).
 
-from pipeline.uncertainty_sets import INPUT_NAMES, JOINT, present_inputs  # noqa: E402  (light: read at parse time)
+from pipeline.uncertainty.sets import INPUT_NAMES, JOINT, present_inputs  # noqa: E402  (light: read at parse time)
 
 UNCERTAINTY = WORKFLOW_CONFIG.uncertainty
-UNCERTAINTY_CODE = ["pipeline/uncertainty.py", "pipeline/uncertainty_sets.py", "pipeline/chain.py", "pipeline/engine_map.py", "pipeline/inertia.py",
-                    "pipeline/transmission.py", "pipeline/torque_converter.py", "pipeline/line_pressure.py",
-                    "pipeline/road_load.py", "pipeline/fuel_meter.py", "pipeline/accessories.py",
+UNCERTAINTY_CODE = ["pipeline/uncertainty/resampling.py", "pipeline/uncertainty/sets.py", "pipeline/derive/chain.py", "pipeline/derive/engine_map/build.py", "pipeline/derive/inertia.py",
+                    "pipeline/derive/transmission.py", "pipeline/derive/torque_converter.py", "pipeline/derive/line_pressure.py",
+                    "pipeline/derive/road_load.py", "pipeline/derive/fuel_meter.py", "pipeline/derive/accessories.py",
                     "workflow/scripts/uncertainty_batch.py"]
 
 
@@ -73,7 +73,7 @@ rule uncertainty_summary:
     input:
         batches=uncertainty_batches,
         results="reports/{vehicle}/results.csv",
-        code=code("pipeline/uncertainty.py", "pipeline/uncertainty_sets.py", "workflow/scripts/uncertainty_summary.py"),
+        code=code("pipeline/uncertainty/resampling.py", "pipeline/uncertainty/sets.py", "workflow/scripts/uncertainty_summary.py"),
     output:
         csv="reports/{vehicle}/uncertainty.csv",
         prov="reports/{vehicle}/uncertainty.csv.prov.json",

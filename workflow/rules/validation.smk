@@ -3,11 +3,11 @@
 # data's scatter (reports/<v>/uncertainty.csv), the derivation's own error (a parametric bootstrap of the
 # method: validation_method_truth, validation_method_batch, validation_method) and the test's
 # repeatability -> reports/<vehicle>/validation.csv. Settings: config["validation"]
-# (pipeline/workflow_config.py). The method's replicates run in batches, one job each, like the
+# (pipeline/workflow/config.py). The method's replicates run in batches, one job each, like the
 # uncertainty step's, so --profile profiles/slurm spreads them.
 
 VALIDATION = WORKFLOW_CONFIG.validation
-VALIDATION_CODE = ["pipeline/validation.py", "pipeline/uncertainty.py", "pipeline/chain.py", "pipeline/engine_map.py"]
+VALIDATION_CODE = ["pipeline/uncertainty/validation.py", "pipeline/uncertainty/resampling.py", "pipeline/derive/chain.py", "pipeline/derive/engine_map/build.py"]
 
 
 def _derived_set(v):
@@ -32,7 +32,7 @@ rule validation_numerics:
         unpack(lambda w: _derived_set(w.vehicle)),
         parts=vehicle_json_parts,
         cycles=lambda w: [cycle_csv(w.vehicle, c) for c in kit_cycles(w.vehicle)],
-        code=code("pipeline/validation.py", "simulate/diagnostics.py", "workflow/scripts/validation_numerics.py",
+        code=code("pipeline/uncertainty/validation.py", "simulate/diagnostics.py", "workflow/scripts/validation_numerics.py",
                   *SIMULATE_CODE),
     output:
         csv="derived/{vehicle}/validation/numerics.csv",
@@ -106,7 +106,7 @@ rule validation_method:
     input:
         batches=method_batches,
         truth="derived/{vehicle}/validation/method_truth.csv",
-        code=code("pipeline/validation.py", "workflow/scripts/validation_method.py"),
+        code=code("pipeline/uncertainty/validation.py", "workflow/scripts/validation_method.py"),
     output:
         csv="derived/{vehicle}/validation/method.csv",
         prov="derived/{vehicle}/validation/method.csv.prov.json",
@@ -128,7 +128,7 @@ rule validation:
         # sets, which only rank the inputs, are not needed for the comparison)
         uncertainty=lambda w: joint_batches(w) if VALIDATION.u_input else [],
         method=lambda w: [f"derived/{w.vehicle}/validation/method.csv"] if VALIDATION.u_method else [],
-        code=code("pipeline/validation.py", "workflow/scripts/validation.py"),
+        code=code("pipeline/uncertainty/validation.py", "workflow/scripts/validation.py"),
     output:
         csv="reports/{vehicle}/validation.csv",
         prov="reports/{vehicle}/validation.csv.prov.json",

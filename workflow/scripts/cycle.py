@@ -4,7 +4,7 @@ The mirror folder comes from the config, not from params: the source is not a re
 workflow/rules/cycles.smk), since the content is checked against EPA's figures either way.
 """
 
-from pipeline.cycles import SCHEDULES, obtain, to_csv_text
+from pipeline.kit.cycles import SCHEDULES, obtain, to_csv_text
 from pipeline.provenance import write_provenance, write_text
 
 
@@ -14,6 +14,6 @@ def main(smk):
     df, origin = obtain(name, mirror, smk.params.timeout_s)
     write_text(smk.output.csv, to_csv_text(df))
     inputs = {"mirrored": [origin["location"]]} if origin["kind"] == "mirror" else {}
-    write_provenance(smk.output.csv, rule="cycle", function="pipeline.cycles.obtain", inputs=inputs,
+    write_provenance(smk.output.csv, rule="cycle", function="pipeline.kit.cycles.obtain", inputs=inputs,
                      params={"mirror": mirror, "epa_url": SCHEDULES[name].url},
                      sources={"schedule": origin})

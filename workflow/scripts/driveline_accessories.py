@@ -2,10 +2,12 @@
 
 import logging
 
-from pipeline import chain, plausibility
-from pipeline.kit import load_kit
+from pipeline.derive import chain
+
+from pipeline.kit import plausibility
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_json, write_provenance
-from pipeline.readers import read
+from pipeline.kit.readers import read
 
 
 def main(sm):
@@ -18,7 +20,7 @@ def main(sm):
         logging.info("test %s: %.0f s, mean %.1f W", p["test_id"], p["duration_s"], p["mean_W"])
     logging.info("accessories: %s", part["accessories"])
     write_json(sm.output.part, part)
-    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.accessories.accessory_part",
+    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.derive.accessories.accessory_part",
                      inputs={"accessory_load": meta["files"], "vehicle": str(kit.yaml_path)},
                      params={"electrical_load_from": acc.electrical_load_from.value, "per_test": per_test},
                      sources={k: getattr(acc, k).source for k in ("alternator_efficiency", "mechanical_W",

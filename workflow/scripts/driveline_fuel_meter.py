@@ -2,10 +2,12 @@
 
 import logging
 
-from pipeline import chain, plausibility
-from pipeline.kit import load_kit
+from pipeline.derive import chain
+
+from pipeline.kit import plausibility
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_json, write_provenance
-from pipeline.readers import read
+from pipeline.kit.readers import read
 
 
 def main(sm):
@@ -16,6 +18,6 @@ def main(sm):
     logging.info("fuel meter / bag = %.5f (R² %.6f) over %d tests", part["fuel_meter_ratio"], part["fuel_meter_r2"],
                  len(df))
     write_json(sm.output.part, part)
-    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.fuel_meter.fuel_meter_ratio",
+    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.derive.fuel_meter.fuel_meter_ratio",
                      inputs={"fuel_meter": meta["files"], "vehicle": str(kit.yaml_path)},
                      params={"n_tests": len(df)}, events=events)

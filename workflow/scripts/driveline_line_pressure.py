@@ -1,9 +1,9 @@
 """Rule driveline_line_pressure: parts/line_pressure.json and figures/line_pressure.png."""
 
-from pipeline import chain, figures
-from pipeline.kit import load_kit
+from pipeline.derive import chain, figures
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_json, write_png, write_provenance
-from pipeline.readers import read
+from pipeline.kit.readers import read
 
 
 def main(sm):
@@ -15,10 +15,10 @@ def main(sm):
     lp = part["line_pressure"]
     write_json(sm.output.part, part)
     inputs = {"line_pressure": meta["files"], "vehicle": str(kit.yaml_path)}
-    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.line_pressure.line_pressure_fit",
+    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.derive.line_pressure.line_pressure_fit",
                      inputs=inputs, params={"breakpoints": n_bp}, events=events)
 
     fig = figures.line_pressure_figure(df, lp, n_gears, kit.config.name)
     write_png(sm.output.figure, fig)
-    write_provenance(sm.output.figure, rule=sm.rule, function="pipeline.figures.line_pressure_figure",
+    write_provenance(sm.output.figure, rule=sm.rule, function="pipeline.derive.figures.line_pressure_figure",
                      inputs=inputs, params={"breakpoints": n_bp})

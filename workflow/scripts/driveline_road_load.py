@@ -5,10 +5,12 @@ import logging
 
 import xarray as xr
 
-from pipeline import chain, figures, plausibility
-from pipeline.kit import load_kit
+from pipeline.derive import chain, figures
+
+from pipeline.kit import plausibility
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_json, write_png, write_provenance
-from pipeline.readers import read
+from pipeline.kit.readers import read
 
 
 def main(sm):
@@ -37,10 +39,10 @@ def main(sm):
               "coast_line_pressure_bar_at_speed_nodes": pressures, "speed_nodes_rpm": trans["input_speed_rpm"].values,
               "rolling_radius_m": r, "fits": fits}
     sources = {f"test_weights.{n}.etw_lb": w.etw_lb.source for n, w in kit.config.test_weights.items()}
-    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.road_load.road_load_part", inputs=inputs,
+    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.derive.road_load.road_load_part", inputs=inputs,
                      params=params, events=events, sources=sources)
 
     fig = figures.coastdown_figure(coast, part["road_load"], fits, force, oil, kit.config.name)
     write_png(sm.output.figure, fig)
-    write_provenance(sm.output.figure, rule=sm.rule, function="pipeline.figures.coastdown_figure",
+    write_provenance(sm.output.figure, rule=sm.rule, function="pipeline.derive.figures.coastdown_figure",
                      inputs=inputs, params={"oil_temp_C": oil})

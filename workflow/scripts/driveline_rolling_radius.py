@@ -2,9 +2,9 @@
 
 import logging
 
-from pipeline.kit import load_kit
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import Event, write_json, write_provenance
-from pipeline.tire import rolling_radius_m
+from pipeline.derive.tire import rolling_radius_m
 
 
 def main(sm):
@@ -22,6 +22,6 @@ def main(sm):
                "tire.rolling_radius_m": tire.rolling_radius_m.source if tire.rolling_radius_m is not None else None}
     logging.info("rolling radius %.4f m (%s)", r, "from the kit" if given is not None else f"{size} x {factor}")
     write_json(sm.output.part, {"rolling_radius_m": r})
-    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.tire.rolling_radius_m",
+    write_provenance(sm.output.part, rule=sm.rule, function="pipeline.derive.tire.rolling_radius_m",
                      inputs={"vehicle": str(kit.yaml_path)}, params={"rolling_radius_factor": factor},
                      events=events, sources=sources)

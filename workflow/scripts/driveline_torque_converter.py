@@ -2,10 +2,12 @@
 
 import logging
 
-from pipeline import chain, figures, plausibility
-from pipeline.kit import load_kit
+from pipeline.derive import chain, figures
+
+from pipeline.kit import plausibility
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_netcdf, write_png, write_provenance
-from pipeline.readers import read
+from pipeline.kit.readers import read
 
 
 def main(sm):
@@ -20,10 +22,10 @@ def main(sm):
     inputs = {"torque_converter": meta["files"], "vehicle": str(kit.yaml_path)}
     sources = {f"torque_converter.{k}": getattr(tc, k).source
                for k in ("backdrive_torque_ratio", "backdrive_k_gain", "coupling_k_multiple")}
-    write_provenance(sm.output.nc, rule=sm.rule, function="pipeline.torque_converter.converter_table",
+    write_provenance(sm.output.nc, rule=sm.rule, function="pipeline.derive.torque_converter.converter_table",
                      inputs=inputs, params=params, events=events, sources=sources)
 
     fig = figures.converter_figure(ds, df, kit.config.name)
     write_png(sm.output.figure, fig)
-    write_provenance(sm.output.figure, rule=sm.rule, function="pipeline.figures.converter_figure",
+    write_provenance(sm.output.figure, rule=sm.rule, function="pipeline.derive.figures.converter_figure",
                      inputs=inputs, params=params)

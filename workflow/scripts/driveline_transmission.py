@@ -4,10 +4,12 @@ import logging
 
 import numpy as np
 
-from pipeline import chain, figures, plausibility
-from pipeline.kit import load_kit
+from pipeline.derive import chain, figures
+
+from pipeline.kit import plausibility
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_netcdf, write_png, write_provenance
-from pipeline.readers import read
+from pipeline.kit.readers import read
 
 
 def main(sm):
@@ -27,17 +29,17 @@ def main(sm):
               "line_pressure": lp_meta["files"], "vehicle": str(kit.yaml_path)}
     all_params = {**params, "pressure_range_bar": p_range}
     sources = {"gear_ratios": tr.gear_ratios.source, "final_drive_ratio": tr.final_drive_ratio.source}
-    write_provenance(sm.output.nc, rule=sm.rule, function="pipeline.transmission.transmission_tables",
+    write_provenance(sm.output.nc, rule=sm.rule, function="pipeline.derive.transmission.transmission_tables",
                      inputs=inputs, params=all_params, events=events, sources=sources)
 
     temps = ds.oil_temp_C.to_numpy()
     th = float(temps[np.argmin(np.abs(temps - sm.params.figure_oil_temp_C))])
     fig = figures.gear_efficiency_figure(ds, points, th, kit.config.name)
     write_png(sm.output.fig_eff, fig)
-    write_provenance(sm.output.fig_eff, rule=sm.rule, function="pipeline.figures.gear_efficiency_figure",
+    write_provenance(sm.output.fig_eff, rule=sm.rule, function="pipeline.derive.figures.gear_efficiency_figure",
                      inputs=inputs, params={"oil_temp_C": th})
 
     fig = figures.spin_loss_figure(ds, spin, th, kit.config.name)
     write_png(sm.output.fig_spin, fig)
-    write_provenance(sm.output.fig_spin, rule=sm.rule, function="pipeline.figures.spin_loss_figure",
+    write_provenance(sm.output.fig_spin, rule=sm.rule, function="pipeline.derive.figures.spin_loss_figure",
                      inputs=inputs, params={"oil_temp_C": th})

@@ -5,15 +5,15 @@ import logging
 
 import xarray as xr
 
-from pipeline import figures
-from pipeline.kit import load_kit
+from pipeline.derive import figures
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_png, write_provenance
-from pipeline.readers import read
+from pipeline.kit.readers import read
 
 log = logging.getLogger("engine_figures")
-FUNCTIONS = {"fuel": "pipeline.figures.engine_fuel_map_figure", "bsfc": "pipeline.figures.engine_bsfc_figure",
-             "area": "pipeline.figures.engine_operating_area_figure",
-             "max_torque": "pipeline.figures.engine_max_torque_figure"}
+FUNCTIONS = {"fuel": "pipeline.derive.figures.engine_fuel_map_figure", "bsfc": "pipeline.derive.figures.engine_bsfc_figure",
+             "area": "pipeline.derive.figures.engine_operating_area_figure",
+             "max_torque": "pipeline.derive.figures.engine_max_torque_figure"}
 
 
 def main(smk):

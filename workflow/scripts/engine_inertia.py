@@ -4,10 +4,12 @@ import logging
 
 import numpy as np
 
-from pipeline import chain, figures, inertia, plausibility
-from pipeline.kit import load_kit
+from pipeline.derive import chain, figures, inertia
+
+from pipeline.kit import plausibility
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import Event, write_json, write_png, write_provenance
-from pipeline.readers import read
+from pipeline.kit.readers import read
 
 log = logging.getLogger("engine_inertia")
 
@@ -50,7 +52,7 @@ def main(smk):
     sources = {"torque_converter.mass_kg": tc.mass_kg.source, "torque_converter.diameter_m": tc.diameter_m.source,
                "torque_converter.impeller_share": tc.impeller_share.source,
                "torque_converter.inertia_k": tc.inertia_k.source}
-    write_provenance(smk.output.part, rule=smk.rule, function="pipeline.inertia.fit_spindown_inertia",
+    write_provenance(smk.output.part, rule=smk.rule, function="pipeline.derive.inertia.fit_spindown_inertia",
                      inputs=inputs, params=params, events=events, sources=sources)
 
     t = df["time_s"].to_numpy(float)
@@ -60,6 +62,6 @@ def main(smk):
     sim = inertia.simulate_spindown(t[w], q[w], fit.inertia_kgm2, fit.speed0_rpm)
     fig = figures.spindown_figure(t, n, q, w, sim, fit.inertia_kgm2, end_rpm, kit.config.name)
     write_png(smk.output.figure, fig)
-    write_provenance(smk.output.figure, rule=smk.rule, function="pipeline.figures.spindown_figure",
+    write_provenance(smk.output.figure, rule=smk.rule, function="pipeline.derive.figures.spindown_figure",
                      inputs=inputs, params={"inertia_kgm2": fit.inertia_kgm2, "rms_error_rpm": fit.rms_error_rpm,
                                             "max_abs_error_rpm": float(np.max(np.abs(sim - n[w])))})

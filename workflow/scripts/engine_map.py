@@ -3,10 +3,12 @@
 import json
 import logging
 
-from pipeline import chain, plausibility
-from pipeline.kit import load_kit
+from pipeline.derive import chain
+
+from pipeline.kit import plausibility
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_netcdf, write_provenance
-from pipeline.readers import read
+from pipeline.kit.readers import read
 
 log = logging.getLogger("engine_map")
 
@@ -49,5 +51,5 @@ def main(smk):
     params = {**grid, "idle_fuel_instrument": idle.instrument, "idle_fuel_fuel": idle.fuel,
               "idle_fuel_as_given_g_per_s": idle.value, "fuel_meter_ratio": ratio,
               "idle_fuel_map_basis_g_per_s": idle_map, "surface_fit_degree_used": r.degree_used}
-    write_provenance(smk.output.nc, rule=smk.rule, function="pipeline.engine_map.build_engine_map", inputs=inputs,
+    write_provenance(smk.output.nc, rule=smk.rule, function="pipeline.derive.engine_map.build.build_engine_map", inputs=inputs,
                      params=params, events=events, sources=sources)

@@ -3,10 +3,10 @@
 import logging
 
 from pipeline.errors import KitError
-from pipeline import plausibility
-from pipeline.kit import KIT_FILES, load_kit
+from pipeline.kit import plausibility
+from pipeline.kit.schema import KIT_FILES, load_kit
 from pipeline.provenance import noted_columns, sha256_file, write_json, write_provenance
-from pipeline.readers import validate
+from pipeline.kit.readers import validate
 
 
 def main(smk):
@@ -32,5 +32,5 @@ def main(smk):
     if accepted:
         record["plausibility_accepted"] = accepted
     write_json(smk.output.check, record)
-    write_provenance(smk.output.check, rule="kit_check", function="pipeline.readers.validate",
+    write_provenance(smk.output.check, rule="kit_check", function="pipeline.kit.readers.validate",
                      inputs={"kit": list(smk.input.kit)})

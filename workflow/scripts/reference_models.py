@@ -2,9 +2,9 @@
 
 import pandas as pd
 
-from pipeline.kit import load_kit
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_provenance, write_text
-from pipeline.readers import SPECS, read
+from pipeline.kit.readers import SPECS, read
 
 
 def main(smk):
@@ -17,5 +17,5 @@ def main(smk):
         df = pd.DataFrame(columns=cols)
         inputs = {}
     write_text(smk.output.csv, df[cols].to_csv(index=False, lineterminator="\n"))
-    write_provenance(smk.output.csv, rule="reference_models", function="pipeline.readers.read", inputs=inputs,
+    write_provenance(smk.output.csv, rule="reference_models", function="pipeline.kit.readers.read", inputs=inputs,
                      params={"present": kit.has("reference_models")})

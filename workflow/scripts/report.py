@@ -5,10 +5,10 @@ from pathlib import Path
 
 import xarray as xr
 
-from pipeline.kit import load_kit
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_text
-from pipeline.readers import read_trace
-from pipeline.targets import kit_trace_targets
+from pipeline.kit.readers import read_trace
+from pipeline.derive.targets import kit_trace_targets
 from reporting.build import build_report
 
 

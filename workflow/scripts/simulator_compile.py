@@ -14,7 +14,7 @@ import time
 
 import numba
 
-from pipeline.workflow import run
+from pipeline.workflow.jobs import run
 from simulate.compiled import compile_core, compile_part
 from simulate.files import atomic_path
 

@@ -1,7 +1,7 @@
 """Simulate one batch of a study's variants in one process."""
 
 from pipeline.provenance import write_text
-from pipeline.workflow import run
+from pipeline.workflow.jobs import run
 from simulate import inputs
 from simulate.sweep import load_schedules, read_study, run_batch
 

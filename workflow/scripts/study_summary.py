@@ -3,7 +3,7 @@
 import pandas as pd
 
 from pipeline.provenance import write_provenance, write_text
-from pipeline.workflow import run
+from pipeline.workflow.jobs import run
 from reporting.study import build_summary
 from simulate.study_file import read_study
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from pipeline.workflow import run
+from pipeline.workflow.jobs import run
 from simulate import inputs, results
 from simulate.files import atomic_path
 from simulate.study_file import FACTORS

@@ -2,15 +2,15 @@
 
 ``role`` is ``calibration`` for a result the kit's calibration declaration
 (``provenance.yaml``, ``calibration:``) says a parameter was fitted to, else
-``validation``; ``fitted_parameters`` names the parameters (pipeline/calibration.py).
+``validation``; ``fitted_parameters`` names the parameters (pipeline/kit/calibration.py).
 """
 
 import pandas as pd
 
-from pipeline.calibration import assign_roles, provenance_path, read_calibration
-from pipeline.kit import load_kit
+from pipeline.kit.calibration import assign_roles, provenance_path, read_calibration
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_provenance, write_text
-from pipeline.readers import SPECS, read
+from pipeline.kit.readers import SPECS, read
 
 
 def main(smk):
@@ -28,6 +28,6 @@ def main(smk):
         inputs["provenance"] = declaration
     out = assign_roles(df[cols], fitted, declaration)
     write_text(smk.output.csv, out.to_csv(index=False, lineterminator="\n"))
-    write_provenance(smk.output.csv, rule="test_results", function="pipeline.calibration.assign_roles",
+    write_provenance(smk.output.csv, rule="test_results", function="pipeline.kit.calibration.assign_roles",
                      inputs=inputs, params={"present": kit.has("test_results"),
                                             "fitted_parameters": [f.parameter for f in fitted]})

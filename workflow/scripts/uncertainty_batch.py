@@ -1,4 +1,4 @@
-"""One batch of one uncertainty set: resample, rederive (pipeline.uncertainty), simulate; mpg per phase."""
+"""One batch of one uncertainty set: resample, rederive (pipeline.uncertainty.resampling), simulate; mpg per phase."""
 
 import logging
 import tempfile
@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from pipeline import uncertainty as unc
-from pipeline.kit import load_kit
+from pipeline.uncertainty import resampling as unc
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_provenance, write_text
-from pipeline.workflow import run
-from pipeline.workflow_config import workflow_config
+from pipeline.workflow.jobs import run
+from pipeline.workflow.config import workflow_config
 from simulate import inputs, results
 
 
@@ -36,7 +36,7 @@ def main(smk):
             logging.info("replicate %d: %s", r, " ".join(f"{m:.3f}" for m in out["mpg"]))
     table = pd.concat(rows, ignore_index=True)
     write_text(smk.output.csv, table.to_csv(index=False, lineterminator="\n", float_format="%.10g"))
-    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.uncertainty.derive_set",
+    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.uncertainty.resampling.derive_set",
                      inputs={"kit": list(smk.input.kit), "engine": smk.input.engine,
                              "transmission": smk.input.transmission, "torque_converter": smk.input.converter,
                              "vehicle_json": smk.input.vehicle_json, "simulation_setup": smk.input.setup,

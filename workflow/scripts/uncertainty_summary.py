@@ -5,8 +5,8 @@ import logging
 import pandas as pd
 
 from pipeline.provenance import write_provenance, write_text
-from pipeline.uncertainty import summarise
-from pipeline.workflow import run
+from pipeline.uncertainty.resampling import summarise
+from pipeline.workflow.jobs import run
 
 
 def main(smk):
@@ -17,7 +17,7 @@ def main(smk):
         logging.info("%s %s %d: %.3f [%.3f, %.3f] additivity %.2f", row.test_weight, row.cycle, row.phase, row.mpg,
                      row.mpg_lo95, row.mpg_hi95, row.additivity)
     write_text(smk.output.csv, table.to_csv(index=False, lineterminator="\n", float_format="%.10g"))
-    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.uncertainty.summarise",
+    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.uncertainty.resampling.summarise",
                      inputs={"batches": list(smk.input.batches), "results": smk.input.results},
                      params={"inputs": list(smk.params.inputs), "seed": smk.params.seed,
                              "n_rows_per_set": reps.groupby("set").size().to_dict()})

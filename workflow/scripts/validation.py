@@ -1,12 +1,12 @@
-"""reports/<vehicle>/validation.csv: ASME V&V 20's comparison per measured phase (pipeline.validation)."""
+"""reports/<vehicle>/validation.csv: ASME V&V 20's comparison per measured phase (pipeline.uncertainty.validation)."""
 
 import logging
 
 import pandas as pd
 
 from pipeline.provenance import write_provenance, write_text
-from pipeline.validation import KEYS, validation_table
-from pipeline.workflow import run
+from pipeline.uncertainty.validation import KEYS, validation_table
+from pipeline.workflow.jobs import run
 
 
 def main(smk):
@@ -25,7 +25,7 @@ def main(smk):
         logging.info("%s %s %d (%s): E %+.2f %%, u_val %.2f %%: %s", r.test_weight, r.cycle, r.phase, r.role,
                      r.E_pct, r.u_val_pct, r.verdict)
     write_text(smk.output.csv, table.to_csv(index=False, lineterminator="\n", float_format="%.6g"))
-    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.validation.validation_table",
+    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.uncertainty.validation.validation_table",
                      inputs={"results": smk.input.results, "test_results": smk.input.measured,
                              "numerics": smk.input.numerics, "uncertainty": list(smk.input.uncertainty),
                              "method": list(smk.input.method)},

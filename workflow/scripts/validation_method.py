@@ -5,8 +5,8 @@ import logging
 import pandas as pd
 
 from pipeline.provenance import write_provenance, write_text
-from pipeline.validation import method_summary
-from pipeline.workflow import run
+from pipeline.uncertainty.validation import method_summary
+from pipeline.workflow.jobs import run
 
 
 def main(smk):
@@ -17,7 +17,7 @@ def main(smk):
         logging.info("%s %s %d: bias %+.3f %% (noise-free %+.3f %%), sd %.3f %%, u_method %.3f %%", r.test_weight,
                      r.cycle, r.phase, r.method_bias_pct, r.method_noise_free_pct, r.method_sd_pct, r.u_method_pct)
     write_text(smk.output.csv, table.to_csv(index=False, lineterminator="\n", float_format="%.10g"))
-    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.validation.method_summary",
+    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.uncertainty.validation.method_summary",
                      inputs={"batches": list(smk.input.batches), "truth": smk.input.truth},
                      params={"n_replicates": smk.params.n_replicates})
 

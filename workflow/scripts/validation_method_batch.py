@@ -1,5 +1,5 @@
 """One batch of the method's parametric bootstrap: raw map data from the truth at the kit's test points with
-the kit's scatter (pipeline.validation.method_frames), derived by the chain (pipeline.uncertainty.derive_set),
+the kit's scatter (pipeline.uncertainty.validation.method_frames), derived by the chain (pipeline.uncertainty.resampling.derive_set),
 simulated; mpg per phase."""
 
 import logging
@@ -8,13 +8,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from pipeline import uncertainty as unc
-from pipeline import validation as val
-from pipeline.kit import load_kit
+from pipeline.uncertainty import resampling as unc
+from pipeline.uncertainty import validation as val
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_provenance, write_text
-from pipeline.readers import read
-from pipeline.workflow import run
-from pipeline.workflow_config import workflow_config
+from pipeline.kit.readers import read
+from pipeline.workflow.jobs import run
+from pipeline.workflow.config import workflow_config
 from simulate import inputs, results
 
 
@@ -40,7 +40,7 @@ def main(smk):
             logging.info("replicate %d: %s", r, " ".join(f"{m:.3f}" for m in out["mpg"]))
     table = pd.concat(rows, ignore_index=True)
     write_text(smk.output.csv, table.to_csv(index=False, lineterminator="\n", float_format="%.10g"))
-    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.validation.method_frames",
+    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.uncertainty.validation.method_frames",
                      inputs={"kit": list(smk.input.kit), "engine": smk.input.engine, "targets": smk.input.targets,
                              "cycles": list(smk.input.cycles)},
                      params={"seed": smk.params.seed, "replicates": [reps.start, reps.stop - 1],

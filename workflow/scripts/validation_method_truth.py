@@ -1,4 +1,4 @@
-"""The method's truth (pipeline.validation.method_truth_engine) and the simulations on it and on the set derived
+"""The method's truth (pipeline.uncertainty.validation.method_truth_engine) and the simulations on it and on the set derived
 from its noise-free data: derived/<vehicle>/validation/method_truth.csv (``set``: truth, noise_free)."""
 
 import logging
@@ -7,13 +7,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from pipeline import uncertainty as unc
-from pipeline import validation as val
-from pipeline.kit import load_kit
+from pipeline.uncertainty import resampling as unc
+from pipeline.uncertainty import validation as val
+from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_provenance, write_text
-from pipeline.readers import read
-from pipeline.workflow import run
-from pipeline.workflow_config import workflow_config
+from pipeline.kit.readers import read
+from pipeline.workflow.jobs import run
+from pipeline.workflow.config import workflow_config
 from simulate import inputs, results
 
 
@@ -39,7 +39,7 @@ def main(smk):
     for r in table.itertuples(index=False):
         logging.info("%s %s %s %d: %.4f mpg", r.set, r.test_weight, r.cycle, r.phase, r.mpg)
     write_text(smk.output.csv, table.to_csv(index=False, lineterminator="\n", float_format="%.10g"))
-    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.validation.method_truth_engine",
+    write_provenance(smk.output.csv, rule=smk.rule, function="pipeline.uncertainty.validation.method_truth_engine",
                      inputs={"kit": list(smk.input.kit), "engine": smk.input.engine, "targets": smk.input.targets,
                              "cycles": list(smk.input.cycles)},
                      params={"truth_surface_degree": degree, "derivation": ctx})

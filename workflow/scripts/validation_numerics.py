@@ -4,8 +4,8 @@ import logging
 from pathlib import Path
 
 from pipeline.provenance import write_provenance, write_text
-from pipeline.validation import numerical_uncertainty
-from pipeline.workflow import run
+from pipeline.uncertainty.validation import numerical_uncertainty
+from pipeline.workflow.jobs import run
 from simulate import diagnostics, inputs
 
 

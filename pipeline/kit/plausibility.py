@@ -9,11 +9,11 @@ prints the table.
 
 Where the checks run:
 
-* **raw files**: :func:`check_file` on every :func:`pipeline.readers.read`,
+* **raw files**: :func:`check_file` on every :func:`pipeline.kit.readers.read`,
   so ``python -m pipeline check``, the workflow's DAG-time validation and
   every rule that reads a file apply them;
 * **across files and vehicle.yaml**: :func:`check_kit`, from
-  :func:`pipeline.readers.validate` (every rule depends on it);
+  :func:`pipeline.kit.readers.validate` (every rule depends on it);
 * **derived inputs**: ``check_engine``, ``check_inertia``, ... called by the
   scripts that write ``derived/<vehicle>/`` before they write, so a method
   that goes wrong on odd data stops its own job.
@@ -637,7 +637,7 @@ def check_vehicle_yaml(kit) -> tuple[list[KitError], list[dict]]:
 def check_kit(kit, frames: Mapping[str, pd.DataFrame], metas: Mapping[str, Mapping]) -> list[KitError]:
     """``vehicle.yaml`` bounds and the bounds that read two files; every problem found.
 
-    ``frames``/``metas`` hold the files that read without a problem (:func:`pipeline.readers.validate`).
+    ``frames``/``metas`` hold the files that read without a problem (:func:`pipeline.kit.readers.validate`).
     """
     return _kit_findings(kit, frames, metas)[0]
 
@@ -669,8 +669,8 @@ def audit_kit(kit) -> list[dict]:
     """:func:`audit` of a kit read afresh; empty (and reading nothing) when the kit accepts no bound."""
     if not kit.config.plausibility.accept:
         return []
-    from pipeline.kinds import OPTIONAL_FILES, SPECS
-    from pipeline.readers import read  # the readers check files with this module's bounds: import at use
+    from pipeline.kit.kinds import OPTIONAL_FILES, SPECS
+    from pipeline.kit.readers import read  # the readers check files with this module's bounds: import at use
 
     frames, metas = {}, {}
     for kind in SPECS:
@@ -792,7 +792,7 @@ def _own_bounds_pass(kind: str, column: str, frame: pd.DataFrame) -> bool:
 
 def range_hint(kind: str, column: str, values: pd.Series, low: float | None, high: float | None,
                declared: str | None = None, theirs: str | None = None) -> str:
-    """A unit-mistake hint for a value outside a reader's wide range (``pipeline.readers`` column bounds).
+    """A unit-mistake hint for a value outside a reader's wide range (``pipeline.kit.readers`` column bounds).
 
     Returns ``""`` unless reading ``column``'s numbers in one of :data:`MISTAKES` puts every value inside
     ``[low, high]``.

@@ -49,17 +49,17 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from pipeline import chain
-from pipeline import engine_map as em
-from pipeline import inertia as inertia_mod
+from pipeline.derive import chain
+from pipeline.derive.engine_map import build as em
+from pipeline.derive import inertia as inertia_mod
 from pipeline.errors import PipelineError
-from pipeline.kinds import KINDS
-from pipeline.line_pressure import braked_stop_mask, line_pressure_fit, pressure_for_gear
+from pipeline.kit.kinds import KINDS
+from pipeline.derive.line_pressure import braked_stop_mask, line_pressure_fit, pressure_for_gear
 from pipeline.provenance import write_json, write_netcdf
-from pipeline.readers import read
-from pipeline.uncertainty_sets import INPUT_KINDS, INPUT_NAMES, JOINT, present_inputs  # noqa: F401 (re-exported)
-from pipeline.road_load import split_runs
-from pipeline.transmission import SETPOINT_TOL, setpoints
+from pipeline.kit.readers import read
+from pipeline.uncertainty.sets import INPUT_KINDS, INPUT_NAMES, JOINT, present_inputs  # noqa: F401 (re-exported)
+from pipeline.derive.road_load import split_runs
+from pipeline.derive.transmission import SETPOINT_TOL, setpoints
 
 #: derived files of one set, as the simulator reads them (simulate.inputs.load_derived)
 DERIVED_FILES = ("engine.nc", "transmission.nc", "torque_converter.nc", "vehicle.json", "simulation.json")
@@ -404,9 +404,9 @@ INPUTS = (
                    "case bootstrap of tests per test weight and cycle"),
 )
 if tuple((i.name, i.kind) for i in INPUTS) != tuple(INPUT_KINDS.items()):
-    raise ImportError("pipeline.uncertainty.INPUTS and pipeline.uncertainty_sets.INPUT_KINDS differ")
+    raise ImportError("pipeline.uncertainty.resampling.INPUTS and pipeline.uncertainty.sets.INPUT_KINDS differ")
 if {i.kind: i.method for i in INPUTS} != {k.name: k.resampled for k in KINDS.values() if k.resampled}:
-    raise ImportError("pipeline.uncertainty.INPUTS and the registry's resampled kinds (pipeline.kinds) differ")
+    raise ImportError("pipeline.uncertainty.resampling.INPUTS and the registry's resampled kinds (pipeline.kit.kinds) differ")
 
 
 def input_rng(seed: int, replicate: int, name: str) -> np.random.Generator:
@@ -468,10 +468,10 @@ def derive_set(kit, frames: Mapping[str, pd.DataFrame], nominal_dir: str | Path,
 
     Parameters
     ----------
-    kit : pipeline.kit.Kit
+    kit : pipeline.kit.schema.Kit
         The kit.
     frames : mapping
-        Kit kind -> replacement DataFrame (as :func:`pipeline.readers.read` returns it).
+        Kit kind -> replacement DataFrame (as :func:`pipeline.kit.readers.read` returns it).
     nominal_dir : path
         ``derived/<vehicle>``: the nominal files and parts.
     out_dir : path
@@ -555,9 +555,9 @@ def derive_nominal(kit, out_dir: str | Path, ctx: Mapping) -> Path:
     ``simulation.json`` are made by their rules' calls first; then
     :func:`derive_set` rederives every other piece from the kit's files as read.
     """
-    from pipeline.shifts import shift_table
-    from pipeline.simulation_setup import simulation_setup
-    from pipeline.tire import rolling_radius_m
+    from pipeline.derive.shifts import shift_table
+    from pipeline.derive.simulation_setup import simulation_setup
+    from pipeline.derive.tire import rolling_radius_m
 
     out_dir = Path(out_dir)
     (out_dir / "parts").mkdir(parents=True, exist_ok=True)

@@ -26,7 +26,7 @@ The method is the study's (see ``docs/engine.md``):
 
 Every function here takes arrays, floats or DataFrames with the canonical
 ``engine_map.csv`` / ``wot_dyno.csv`` column names (index = 1-based file line,
-as :func:`pipeline.readers.read` gives them), never a configuration object.
+as :func:`pipeline.kit.readers.read` gives them), never a configuration object.
 
 References
 ----------
@@ -1440,7 +1440,7 @@ def build_engine_map(
 
     The workflow's settings (every argument from ``throttle_tolerance_pct``
     to ``gridding_method``) come from the validated configuration,
-    ``pipeline.workflow_config.EngineConfig.grid_params()``, whose fields
+    ``pipeline.workflow.config.EngineConfig.grid_params()``, whose fields
     hold the defaults.
 
     Parameters
@@ -1678,7 +1678,7 @@ def kit_engine_map(kit, map_df: pd.DataFrame, wot_df: pd.DataFrame | None, *, in
     kit : Kit
         The vehicle's kit (engine and fuel settings of ``vehicle.yaml``).
     map_df, wot_df : DataFrame
-        ``engine_map`` and ``wot_dyno`` as read (or resampled, ``pipeline.uncertainty``).
+        ``engine_map`` and ``wot_dyno`` as read (or resampled, ``pipeline.uncertainty.resampling``).
     inertia : dict
         ``parts/inertia.json``'s ``inertia`` record (``engine_kgm2``, ``total_kgm2``) [kg m²].
     grid : dict

@@ -12,7 +12,7 @@ resamples it. :data:`KIT_FILES`, :data:`OPTIONAL_FILES`, :data:`SPECS` and
 here plus its derivation.
 
 This module imports no other module of the pipeline but its errors, so the
-kit model (:mod:`pipeline.kit`), the readers, the plausibility bounds and
+kit model (:mod:`pipeline.kit.schema`), the readers, the plausibility bounds and
 the calibration declaration can all build on it without importing each other.
 """
 
@@ -31,7 +31,7 @@ if TYPE_CHECKING:  # the checks read a kit's vehicle.yaml; the kit model imports
 
     import pandas as pd
 
-    from pipeline.kit import Kit
+    from pipeline.kit.schema import Kit
 
 NA_STRINGS = frozenset({"", "nan", "NaN", "NAN", "NA", "N/A", "null", "None", "-"})
 
@@ -332,9 +332,9 @@ class FileKind:
         Whether a row is a sample of a time series (``time_s``) rather than a point.
     steady : dict or None
         For a stand file a lab may deliver as a continuous log: the roles of its channels for
-        :func:`pipeline.steady_state.find_steady_points` (``hold``, ``monitor``, ``setpoints``).
+        :func:`pipeline.kit.steady_state.find_steady_points` (``hold``, ``monitor``, ``setpoints``).
     resampled : str or None
-        How the uncertainty step redraws the file (``pipeline.uncertainty.INPUTS``); ``None``: not resampled.
+        How the uncertainty step redraws the file (``pipeline.uncertainty.resampling.INPUTS``); ``None``: not resampled.
     """
 
     name: str
@@ -348,9 +348,9 @@ class FileKind:
 
     @property
     def bounds(self) -> tuple[str, ...]:
-        """The plausibility bounds of ``docs/plausibility.md`` on this kind's file (``pipeline.plausibility``,
+        """The plausibility bounds of ``docs/plausibility.md`` on this kind's file (``pipeline.kit.plausibility``,
         which holds each bound's measure and reason, files them under the kind they read)."""
-        from pipeline.plausibility import BOUNDS  # it builds on this module: import at use
+        from pipeline.kit.plausibility import BOUNDS  # it builds on this module: import at use
 
         where = "vehicle.yaml" if self.name == "vehicle" else self.name
         return tuple(b.name for b in BOUNDS.values() if b.where == where)

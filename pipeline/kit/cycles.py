@@ -83,7 +83,7 @@ def parse_epa_text(text: str, source: str) -> pd.DataFrame:
 
 def read_mirror(path: str | Path) -> pd.DataFrame:
     """Read a mirrored schedule ``<name>.csv`` with columns ``time_s,speed_mph``."""
-    from pipeline.readers import read_csv  # local import: readers imports the kit models
+    from pipeline.kit.readers import read_csv  # local import: readers imports the kit models
 
     df, _ = read_csv(path, "cycle")
     return df[["time_s", "speed_mph"]].reset_index(drop=True)

@@ -15,7 +15,7 @@ target road load integrated at the test weight, the spin-down's deceleration
 is its torque over an inertia of 0.15 kg·m².
 
 An existing kit is never touched, and the vehicle name is checked first
-(:func:`pipeline.kit.check_vehicle_name`), so a name cannot reach outside
+(:func:`pipeline.kit.schema.check_vehicle_name`), so a name cannot reach outside
 ``raw/``.
 """
 
@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pipeline.kit import KIT_FILES, OPTIONAL_FILES, check_vehicle_name
+from pipeline.kit.schema import KIT_FILES, OPTIONAL_FILES, check_vehicle_name
 from pipeline.units import LB_TO_KG, LBF_TO_N, MPH_TO_MPS
 
 #: the source every scaffolded value carries until the user replaces it

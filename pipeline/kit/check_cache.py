@@ -8,7 +8,7 @@ kit that passed is remembered in ``.snakemake/kit_check/<vehicle>.json``
 
 The record is keyed by
 
-* the validators' code: SHA-256 over every ``pipeline/*.py`` (the readers,
+* the validators' code: SHA-256 over every ``pipeline/**/*.py`` (the readers,
   the contract, the units and whatever they import), so an edit to a check
   re-validates every kit;
 * every file in the kit's folders (``raw/<lab>/<vehicle>/``, the only place a
@@ -32,19 +32,21 @@ import os
 from pathlib import Path
 
 from pipeline.errors import KitError
-from pipeline.kit import Kit
+from pipeline.kit.schema import Kit
 from pipeline.provenance import atomic_path, sha256_file
 
 #: bump when the record's layout changes
 FORMAT = 1
-_CODE_DIR = Path(__file__).resolve().parent
+_CODE_DIR = Path(__file__).resolve().parents[1]
 
 
 def validator_code_sha256() -> str:
-    """SHA-256 over the source of every ``pipeline/*.py`` (names and bytes, sorted)."""
+    """SHA-256 over the source of every ``pipeline/**/*.py`` (paths and bytes, sorted by path)."""
     h = hashlib.sha256()
-    for p in sorted(_CODE_DIR.glob("*.py")):
-        h.update(p.name.encode())
+    for p in sorted(_CODE_DIR.rglob("*.py")):
+        if "__pycache__" in p.parts:
+            continue
+        h.update(p.relative_to(_CODE_DIR).as_posix().encode())
         h.update(p.read_bytes())
     return h.hexdigest()
 
@@ -129,7 +131,7 @@ def validate_remembered(kit: Kit, cache_dir: str | Path = ".snakemake/kit_check"
     path = cache_path(kit.vehicle, cache_dir)
     if remembered_valid(kit, path):
         return [], True
-    from pipeline.readers import validate  # here: importing pandas alone costs a no-op run 0.4 s
+    from pipeline.kit.readers import validate  # here: importing pandas alone costs a no-op run 0.4 s
 
     before = snapshot(kit)  # taken first: a file edited while it is validated is not remembered as valid
     problems = validate(kit)

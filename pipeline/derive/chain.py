@@ -1,16 +1,16 @@
 """The derivation chain, once: one adapter per derived piece, kit and settings in, the piece out.
 
 Each adapter takes the kit (for its ``vehicle.yaml`` scalars), the kit files
-it derives from as the readers give them (``pipeline.readers.read``) and the
-rule's settings (the validated workflow block, ``pipeline.workflow_config``),
+it derives from as the readers give them (``pipeline.kit.readers.read``) and the
+rule's settings (the validated workflow block, ``pipeline.workflow.config``),
 and returns the piece with what its provenance record lists. The rule scripts
 (``workflow/scripts/``) call them on the kit's files and write the pieces with
-their records; the uncertainty step (:func:`pipeline.uncertainty.derive_set`)
+their records; the uncertainty step (:func:`pipeline.uncertainty.resampling.derive_set`)
 calls the same adapters on resampled files. Nothing else builds the chain, so
 a change to a derivation is made here once and reaches both.
 
 The adapters do not apply the plausibility bounds of derived numbers
-(``pipeline.plausibility.check_*``): the rule scripts do, on the nominal
+(``pipeline.kit.plausibility.check_*``): the rule scripts do, on the nominal
 pieces; a resampled replicate is not a kit to accept or refuse.
 """
 
@@ -23,14 +23,14 @@ from typing import Any
 import pandas as pd
 import xarray as xr
 
-from pipeline import engine_map as em
-from pipeline import inertia as inertia_mod
-from pipeline.accessories import accessory_part
-from pipeline.fuel_meter import fuel_meter_part
-from pipeline.line_pressure import line_pressure_fit
-from pipeline.road_load import coast_engine_torque, coast_spin_force, road_load_part
-from pipeline.torque_converter import converter_table
-from pipeline.transmission import transmission_tables
+from pipeline.derive.engine_map import build as em
+from pipeline.derive import inertia as inertia_mod
+from pipeline.derive.accessories import accessory_part
+from pipeline.derive.fuel_meter import fuel_meter_part
+from pipeline.derive.line_pressure import line_pressure_fit
+from pipeline.derive.road_load import coast_engine_torque, coast_spin_force, road_load_part
+from pipeline.derive.torque_converter import converter_table
+from pipeline.derive.transmission import transmission_tables
 
 
 def inertia_piece(kit, spindown: pd.DataFrame, end_speed_rpm: float, file: str = ""):
@@ -38,7 +38,7 @@ def inertia_piece(kit, spindown: pd.DataFrame, end_speed_rpm: float, file: str =
 
     Parameters
     ----------
-    kit : pipeline.kit.Kit
+    kit : pipeline.kit.schema.Kit
     spindown : pandas.DataFrame
         ``engine_spindown`` as read (``time_s``, ``speed_rpm``, ``torque_Nm``).
     end_speed_rpm : float
@@ -49,8 +49,8 @@ def inertia_piece(kit, spindown: pd.DataFrame, end_speed_rpm: float, file: str =
     Returns
     -------
     part : dict
-        ``{"inertia": entries}`` (:func:`pipeline.inertia.inertia_entries`).
-    fit : pipeline.inertia.SpindownFit
+        ``{"inertia": entries}`` (:func:`pipeline.derive.inertia.inertia_entries`).
+    fit : pipeline.derive.inertia.SpindownFit
     tc_total_kgm2 : float
         The converter's estimated inertia [kg m²], ``J = k m r²``.
     """
@@ -63,7 +63,7 @@ def inertia_piece(kit, spindown: pd.DataFrame, end_speed_rpm: float, file: str =
 
 
 def fuel_meter_piece(fuel_meter: pd.DataFrame, file: str = "") -> dict:
-    """``parts/fuel_meter.json``: the meter / bag fuel ratio (:func:`pipeline.fuel_meter.fuel_meter_part`)."""
+    """``parts/fuel_meter.json``: the meter / bag fuel ratio (:func:`pipeline.derive.fuel_meter.fuel_meter_part`)."""
     return fuel_meter_part(fuel_meter, **({"file": file} if file else {}))
 
 
@@ -76,11 +76,11 @@ def fuel_meter_ratio(kit, parts: Mapping[str, Any]) -> float | None:
 
 def engine_piece(kit, engine_map: pd.DataFrame, wot_dyno: pd.DataFrame, inertia: Mapping, grid: Mapping,
                  ratio: float | None, file: str = "", wot_file: str = ""):
-    """``engine.nc``: :func:`pipeline.engine_map.kit_engine_map` (the gridded map, torque curves, idle point).
+    """``engine.nc``: :func:`pipeline.derive.engine_map.build.kit_engine_map` (the gridded map, torque curves, idle point).
 
     Parameters
     ----------
-    kit : pipeline.kit.Kit
+    kit : pipeline.kit.schema.Kit
     engine_map, wot_dyno : pandas.DataFrame
         The kit's files as read.
     inertia : mapping
@@ -95,7 +95,7 @@ def engine_piece(kit, engine_map: pd.DataFrame, wot_dyno: pd.DataFrame, inertia:
     Returns
     -------
     result, keys, idle_map_g_per_s
-        As :func:`pipeline.engine_map.kit_engine_map`.
+        As :func:`pipeline.derive.engine_map.build.kit_engine_map`.
     """
     kw = {"file": file, "wot_file": wot_file} if file else {}
     return em.kit_engine_map(kit, engine_map, wot_dyno, inertia=inertia, grid=dict(grid), fuel_meter_ratio=ratio,
@@ -104,11 +104,11 @@ def engine_piece(kit, engine_map: pd.DataFrame, wot_dyno: pd.DataFrame, inertia:
 
 def transmission_piece(kit, efficiency: pd.DataFrame, spin_loss: pd.DataFrame, line_pressure: pd.DataFrame,
                        tables: Mapping, eff_file: str = "", spin_file: str = ""):
-    """``transmission.nc``: :func:`pipeline.transmission.transmission_tables` over the logged pressure range.
+    """``transmission.nc``: :func:`pipeline.derive.transmission.transmission_tables` over the logged pressure range.
 
     Parameters
     ----------
-    kit : pipeline.kit.Kit
+    kit : pipeline.kit.schema.Kit
     efficiency, spin_loss, line_pressure : pandas.DataFrame
         The kit's ``trans_efficiency``, ``trans_spin_loss`` and ``line_pressure`` as read.
     tables : mapping
@@ -142,7 +142,7 @@ def converter_settings(kit, converter: Mapping) -> dict:
 
 
 def converter_piece(kit, sweep: pd.DataFrame, converter: Mapping, file: str = ""):
-    """``torque_converter.nc``: :func:`pipeline.torque_converter.converter_table`.
+    """``torque_converter.nc``: :func:`pipeline.derive.torque_converter.converter_table`.
 
     Returns
     -------
@@ -157,7 +157,7 @@ def converter_piece(kit, sweep: pd.DataFrame, converter: Mapping, file: str = ""
 
 
 def line_pressure_piece(kit, log: pd.DataFrame, breakpoints: int, file: str = ""):
-    """``parts/line_pressure.json``: :func:`pipeline.line_pressure.line_pressure_fit` per gear.
+    """``parts/line_pressure.json``: :func:`pipeline.derive.line_pressure.line_pressure_fit` per gear.
 
     Returns ``(part, events)``.
     """
@@ -166,7 +166,7 @@ def line_pressure_piece(kit, log: pd.DataFrame, breakpoints: int, file: str = ""
 
 
 def accessories_piece(kit, logs: pd.DataFrame, file: str = ""):
-    """``parts/accessories.json``: :func:`pipeline.accessories.accessory_part` at the declared test weight.
+    """``parts/accessories.json``: :func:`pipeline.derive.accessories.accessory_part` at the declared test weight.
 
     Returns ``(part, per_test)``.
     """
@@ -181,7 +181,7 @@ def road_load_piece(kit, coastdown: pd.DataFrame, transmission: xr.Dataset, line
 
     Parameters
     ----------
-    kit : pipeline.kit.Kit
+    kit : pipeline.kit.schema.Kit
     coastdown : pandas.DataFrame
         ``coastdown_drive`` as read.
     transmission : xarray.Dataset
@@ -200,8 +200,8 @@ def road_load_piece(kit, coastdown: pd.DataFrame, transmission: xr.Dataset, line
     Returns
     -------
     part, fits, events, force, pressures
-        As :func:`pipeline.road_load.road_load_part`, with the coast spin force and the line pressures
-        at the speed nodes of :func:`pipeline.road_load.coast_spin_force`.
+        As :func:`pipeline.derive.road_load.road_load_part`, with the coast spin force and the line pressures
+        at the speed nodes of :func:`pipeline.derive.road_load.coast_spin_force`.
     """
     tr = kit.config.transmission
     coast_torque = coast_engine_torque(engine_nc, settings["coast_engine_torque_Nm"])

@@ -5,7 +5,7 @@ delimiters, decimal commas, Latin-1 text, a preamble of metadata lines above
 the header, a units row under it, units inside the header names
 (``Engine Speed [1/min]``, ``Torque (Nm)``, ``Eng_Spd__rpm``). This module
 finds the table in such a file and returns its cells as text, the units the
-file states and where everything was found, so :mod:`pipeline.readers` can map
+file states and where everything was found, so :mod:`pipeline.kit.readers` can map
 and check the columns as it does for a file in the kit's own dialect.
 
 Every part of the dialect may be stated in ``vehicle.yaml`` (``files: <kind>:

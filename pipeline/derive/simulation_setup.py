@@ -30,7 +30,7 @@ from typing import Any
 import yaml
 
 from pipeline.errors import KitError
-from pipeline.kit import STANDARD_CYCLES, Kit
+from pipeline.kit.schema import STANDARD_CYCLES, Kit
 
 
 def simulation_block(yaml_path: str | Path) -> dict[str, Any]:

@@ -2,9 +2,9 @@
 
 The workflow reads these when it parses its rules (``workflow/rules/uncertainty.smk``:
 the ``set`` wildcard, the batches of a vehicle), so this module imports nothing
-heavy: importing :mod:`pipeline.uncertainty` (pandas, xarray, the derivations)
+heavy: importing :mod:`pipeline.uncertainty.resampling` (pandas, xarray, the derivations)
 at parse time cost every build, a no-op included, about 0.6 s.
-:mod:`pipeline.uncertainty` checks that its ``INPUTS`` are these, in this order.
+:mod:`pipeline.uncertainty.resampling` checks that its ``INPUTS`` are these, in this order.
 """
 
 from __future__ import annotations

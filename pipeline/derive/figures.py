@@ -225,7 +225,7 @@ def spindown_figure(time_s, speed_rpm, torque_Nm, fit_window: slice, simulated_r
 
 def converter_figure(ds, stand_df, name: str):
     """K factor (normalised) and torque ratio against speed ratio, drive and back-drive, with the stand points."""
-    from pipeline.torque_converter import k_factor
+    from pipeline.derive.torque_converter import k_factor
 
     df = stand_df
     sr = ds["speed_ratio"].to_numpy()
@@ -257,7 +257,7 @@ def converter_figure(ds, stand_df, name: str):
 
 def gear_efficiency_figure(ds, points, oil_temp_C: float, name: str):
     """Gear efficiency against input torque at up to four tested speeds, per gear (dotted: extrapolated)."""
-    from pipeline.transmission import setpoints
+    from pipeline.derive.transmission import setpoints
 
     th = oil_temp_C
     n_gears = ds.sizes["gear"]
@@ -291,7 +291,7 @@ def gear_efficiency_figure(ds, points, oil_temp_C: float, name: str):
 
 def spin_loss_figure(ds, spin, oil_temp_C: float, name: str):
     """Spin loss against input speed at the tested line pressures, per gear, with the pump loss dashed."""
-    from pipeline.transmission import setpoints
+    from pipeline.derive.transmission import setpoints
 
     th = oil_temp_C
     n_gears = ds.sizes["gear"]
@@ -318,7 +318,7 @@ def spin_loss_figure(ds, spin, oil_temp_C: float, name: str):
 
 def line_pressure_figure(df, lp: dict, n_gears: int, name: str):
     """Logged line pressure against engine torque per gear, the fitted breakpoints and the braked-stop level."""
-    from pipeline.line_pressure import braked_stop_mask, pressure_for_gear
+    from pipeline.derive.line_pressure import braked_stop_mask, pressure_for_gear
 
     fig, axes = gear_grid(n_gears)
     stop = braked_stop_mask(df["gear"], df["brake"], df["engine_torque_Nm"])
@@ -346,9 +346,9 @@ def coastdown_figure(coast, road_load: dict, fits: dict, spin_force_N, oil_temp_
     """Measured coastdown in drive against the model with the target and the adjusted road load, per test weight.
 
     ``road_load`` is the ``road_load`` block of ``parts/road_load.json``; ``fits`` and ``spin_force_N`` as
-    :func:`pipeline.road_load.road_load_part` used them.
+    :func:`pipeline.derive.road_load.road_load_part` used them.
     """
-    from pipeline.road_load import simulate_coastdown, split_runs
+    from pipeline.derive.road_load import simulate_coastdown, split_runs
 
     force, oil = spin_force_N, oil_temp_C
     names = sorted(fits)

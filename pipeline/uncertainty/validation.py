@@ -8,7 +8,7 @@ here from evidence:
 * ``u_num``: the step's numerical error (:func:`numerical_uncertainty`, from
   ``simulate.diagnostics.convergence_table``);
 * ``u_input``: the raw data's scatter carried through the derivation
-  (``reports/<v>/uncertainty.csv``, ``pipeline.uncertainty``);
+  (``reports/<v>/uncertainty.csv``, ``pipeline.uncertainty.resampling``);
 * ``u_method``: the derivation's own error on this kit's test plan, by a
   parametric bootstrap of the method against a smooth truth
   (:func:`method_truth_engine`, :func:`method_frames`, :func:`method_summary`);
@@ -43,9 +43,9 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from pipeline import engine_map as em
+from pipeline.derive.engine_map import build as em
 from pipeline.provenance import write_netcdf
-from pipeline.uncertainty import _gcv_fuel_surface, residual_bootstrap
+from pipeline.uncertainty.resampling import _gcv_fuel_surface, residual_bootstrap
 
 KEYS = ["test_weight", "cycle", "phase"]
 #: coverage factor of the verdict: about 95 % (V&V 20 sec. 7-5, when the error's distribution is not known)
@@ -225,7 +225,7 @@ def method_frames(engine_map: pd.DataFrame, degree: int, rng: np.random.Generato
 
     Each firing point's fuel becomes :func:`truth_surface` at its speed and torque times
     :math:`(1 + e^*)`, :math:`e^*` drawn with replacement from the kit's relative residuals about its
-    smoothest fit of least GCV (``pipeline.uncertainty._gcv_fuel_surface``, inflated for its
+    smoothest fit of least GCV (``pipeline.uncertainty.resampling._gcv_fuel_surface``, inflated for its
     coefficients, as the input resampling draws them). ``rng=None`` gives the noise-free data. The
     motoring points, setpoints and every other column stay as measured.
     """

@@ -58,21 +58,21 @@ class EngineConfig(_Block):
         25.0, description="Chassis-dyno full-pedal points closer than this in speed are merged [rpm].")
     gridding_method: str = Field(
         "willans_residual", description="How scattered fuel is gridded: a name of "
-                                       "pipeline.engine_map.GRIDDING_METHODS.")
+                                       "pipeline.derive.engine_map.build.GRIDDING_METHODS.")
     spindown_end_speed_rpm: PositiveFloat = Field(
         500.0, description="The spin-down inertia fit matches the trace down to this speed [rpm].")
 
     @field_validator("gridding_method")
     @classmethod
     def _known_method(cls, name: str) -> str:
-        from pipeline.engine_map import GRIDDING_METHODS
+        from pipeline.derive.engine_map.build import GRIDDING_METHODS
 
         if name not in GRIDDING_METHODS:
             raise ValueError(f"expected one of {sorted(GRIDDING_METHODS)}, found {name!r}")
         return name
 
     def grid_params(self) -> dict:
-        """The fields :func:`pipeline.engine_map.build_engine_map` takes."""
+        """The fields :func:`pipeline.derive.engine_map.build.build_engine_map` takes."""
         return self.subset("speed_step_rpm", "torque_step_Nm", "idle_margin_frac", "speed_margin_frac",
                            "torque_margin_frac", "fit_degree", "edge_points_per_side", "n_neighbours",
                            "throttle_tolerance_pct", "idle_torque_Nm", "wot_merge_tol_rpm", "gridding_method")
@@ -113,13 +113,13 @@ class DrivelineConfig(_Block):
 
 
     def transmission_params(self) -> dict:
-        """The workflow's arguments of :func:`pipeline.transmission.transmission_tables`."""
+        """The workflow's arguments of :func:`pipeline.derive.transmission.transmission_tables`."""
         d = self.subset("trans_speed_max_rpm", "trans_speed_step_rpm", "trans_torque_max_Nm", "trans_torque_step_Nm",
                         "trans_pressure_step_bar", "trans_efficiency_floor", "trans_spin_speed_degree")
         return {k.removeprefix("trans_"): v for k, v in d.items()}
 
     def converter_params(self) -> dict:
-        """The workflow's arguments of :func:`pipeline.torque_converter.converter_table`."""
+        """The workflow's arguments of :func:`pipeline.derive.torque_converter.converter_table`."""
         d = self.subset("tc_speed_ratio_step", "tc_extrapolation_span", "tc_capacity_degree",
                         "tc_torque_ratio_degree", "tc_min_torque_fraction")
         return {"speed_ratio_step": d["tc_speed_ratio_step"], "fit_span": d["tc_extrapolation_span"],
@@ -141,7 +141,7 @@ class ReportConfig(_Block):
 
 
 class UncertaintyConfig(_Block):
-    """Propagation of the raw data's scatter (``docs/uncertainty.md``, ``pipeline/uncertainty.py``)."""
+    """Propagation of the raw data's scatter (``docs/uncertainty.md``, ``pipeline/uncertainty/resampling.py``)."""
 
     replicates: Annotated[int, Field(ge=2)] = Field(
         200, description="Replicates of the joint set (every input resampled): the 95 % interval [-].")
@@ -157,7 +157,7 @@ class UncertaintyConfig(_Block):
 
 
 class ValidationConfig(_Block):
-    """The V&V 20 comparison per phase (``docs/validation.md``, ``pipeline/validation.py``)."""
+    """The V&V 20 comparison per phase (``docs/validation.md``, ``pipeline/uncertainty/validation.py``)."""
 
     in_report: bool = Field(
         False, description="The report shows the V&V 20 table (runs the validation jobs, and with u_input the "

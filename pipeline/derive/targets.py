@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.errors import KitError
-from pipeline.kit import Kit
+from pipeline.kit.schema import Kit
 from pipeline.units import MPH_TO_MPS
 
 COLUMNS = ("test_weight", "cycle", "test_id", "step_s", "time_s", "speed_mps")
@@ -59,7 +59,7 @@ def kit_trace_targets(kit: Kit) -> tuple[dict[tuple[str, str], tuple[str, float,
     unmatched : list of str
         Test ids with a trace but no test weight and cycle.
     """
-    from pipeline.readers import read, read_trace
+    from pipeline.kit.readers import read, read_trace
 
     files = kit.trace_files()
     if not files:

@@ -26,13 +26,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pipeline import labtext, plausibility, units
-from pipeline.calibration import check_declaration
+from pipeline.kit import labtext, plausibility
+
+from pipeline import units
+from pipeline.kit.calibration import check_declaration
 from pipeline.errors import KitError
-from pipeline.kit import OPTIONAL_FILES, FileSource, Kit, parse_provenance_yaml
+from pipeline.kit.schema import OPTIONAL_FILES, FileSource, Kit, parse_provenance_yaml
 from pipeline.provenance import note_kit_columns, sha256_file
 
-from pipeline.kinds import (  # noqa: F401  (the contract of each file kind, re-exported for its readers)
+from pipeline.kit.kinds import (  # noqa: F401  (the contract of each file kind, re-exported for its readers)
     KINDS, LOG_TIME, NA_STRINGS, SPECS, STEADY_ROLES, Col, Spec, _check_cycle, _first)
 
 
@@ -54,7 +56,7 @@ def _format_of(path: Path, stated: str | None) -> str:
     if stated is not None:
         return stated
     try:
-        from pipeline import labfiles
+        from pipeline.kit import labfiles
     except ImportError:  # pragma: no cover - until the binary readers land
         return "text"
     return labfiles.format_of(path)
@@ -79,7 +81,7 @@ def raw_table(path: Path, source: FileSource | None = None, channels: Sequence[s
     fmt = _format_of(path, source.format)
     if fmt == "text":
         return labtext.read_delimited(path, source.dialect.model_dump())
-    from pipeline import labfiles
+    from pipeline.kit import labfiles
 
     if fmt == "xlsx":
         rows, info = labfiles.workbook_rows(path, source.sheet)
@@ -487,8 +489,8 @@ def _read_one(path: Path, spec: Spec, kit: Kit | None, column_map: Mapping, sour
 
 
 def _steady_points(ctx: _FileContext, log: pd.DataFrame, source: FileSource):
-    """A continuous stand log's steady windows, each averaged into one point (:mod:`pipeline.steady_state`)."""
-    from pipeline import steady_state
+    """A continuous stand log's steady windows, each averaged into one point (:mod:`pipeline.kit.steady_state`)."""
+    from pipeline.kit import steady_state
 
     criteria = source.steady or steady_state.SteadyCriteria()
     roles = STEADY_ROLES[ctx.spec.kind]
@@ -650,7 +652,7 @@ def vehicle_yaml_hint(kit: Kit | None, fallback: Path) -> Path:
 def read(kit: Kit, kind: str):
     """Read one kit file by kind (``"engine_map"``, ...); see :func:`read_csv`.
 
-    The file's plausibility bounds apply too (:func:`pipeline.plausibility.check_file`); the bounds
+    The file's plausibility bounds apply too (:func:`pipeline.kit.plausibility.check_file`); the bounds
     ``vehicle.yaml`` accepts are listed in ``meta["plausibility_accepted"]``.
     """
     if kind not in SPECS or kind in ("cycle", "trace"):
@@ -683,11 +685,11 @@ def read_provenance(kit: Kit):
 
 def validate(kit: Kit) -> list[KitError]:
     """Read every file of a kit; return every problem found (one per file at most, then the
-    plausibility problems of ``vehicle.yaml`` and across files, :func:`pipeline.plausibility.check_kit`).
+    plausibility problems of ``vehicle.yaml`` and across files, :func:`pipeline.kit.plausibility.check_kit`).
 
     Optional files (``test_results.csv``, ``reference_models.csv``, ``traces/``,
     kit schedules that are not used) are checked only when present; so is the
-    calibration declaration of ``provenance.yaml`` (:mod:`pipeline.calibration`).
+    calibration declaration of ``provenance.yaml`` (:mod:`pipeline.kit.calibration`).
     """
     problems: list[KitError] = []
     frames, metas = {}, {}

@@ -284,7 +284,7 @@ class ColumnMap(_Strict):
 
 class Dialect(_Strict):
     """How a delimited text file is written, where the pipeline should not detect it
-    (``pipeline.labtext``); every key is optional and a stated one always wins."""
+    (``pipeline.kit.labtext``); every key is optional and a stated one always wins."""
 
     encoding: str | None = None
     delimiter: Literal[",", ";", "\t", "tab", "|", "whitespace"] | None = None
@@ -313,7 +313,7 @@ class FileSource(_Strict):
     from_name: str | None = None
     from_metadata: dict[str, str] = {}
     constants: dict[str, str | int | float] = {}
-    steady: Any = None  # pipeline.steady_state.SteadyCriteria (validated below: that module imports pandas,
+    steady: Any = None  # pipeline.kit.steady_state.SteadyCriteria (validated below: that module imports pandas,
     # which the workflow does not load while it parses its rules)
 
     @field_validator("steady")
@@ -321,7 +321,7 @@ class FileSource(_Strict):
     def _criteria(cls, v):
         if v is None:
             return v
-        from pipeline.steady_state import SteadyCriteria
+        from pipeline.kit.steady_state import SteadyCriteria
 
         try:
             return v if isinstance(v, SteadyCriteria) else SteadyCriteria.model_validate(v)
@@ -363,7 +363,7 @@ class Plausibility(_Strict):
     @field_validator("accept")
     @classmethod
     def _known(cls, accept):
-        from pipeline.plausibility import BOUNDS
+        from pipeline.kit.plausibility import BOUNDS
 
         for name in accept:
             if name not in BOUNDS:
@@ -744,8 +744,8 @@ def parse_provenance_yaml(path: str | Path, file_names: set[str]) -> KitProvenan
 # ----------------------------------------------------------------------------
 # The kit on disk
 
-# file kinds and where they live by default: the registry's (one record per kind, pipeline/kinds.py)
-from pipeline.kinds import KIT_FILES, OPTIONAL_FILES  # noqa: E402,F401  (re-exported)
+# file kinds and where they live by default: the registry's (one record per kind, pipeline/kit/kinds.py)
+from pipeline.kit.kinds import KIT_FILES, OPTIONAL_FILES  # noqa: E402,F401  (re-exported)
 
 
 #: a kit's name, which is its ``<vehicle>`` folder and the Snakemake wildcard: letters, digits, ``_`` and

@@ -3,7 +3,7 @@
 They return raw tables, not kit data: :func:`workbook_rows` gives one sheet's
 cells as rows of text (as a CSV reader would), :func:`mdf_channels` gives the
 named channels of a logger file on one time base. Mapping lab names and units
-to ours, types and ranges are the kit reader's job (:mod:`pipeline.readers`).
+to ours, types and ranges are the kit reader's job (:mod:`pipeline.kit.readers`).
 
 Kit files come from other organisations, so both readers treat a file as
 possibly hostile: a workbook's zip entries are inspected before anything is

@@ -122,7 +122,7 @@ def read_calibration(path: str | Path | None, kit=None) -> list[FittedParameter]
     ----------
     path : path or None
         The kit's ``provenance.yaml``; ``None`` or an absent file declares nothing.
-    kit : pipeline.kit.Kit, optional
+    kit : pipeline.kit.schema.Kit, optional
         When given, each selector's test weight, cycle and phase must be the kit's.
 
     Returns
@@ -255,7 +255,7 @@ def check_declaration(kit, measured: pd.DataFrame | None = None) -> list[KitErro
 
     Parameters
     ----------
-    kit : pipeline.kit.Kit
+    kit : pipeline.kit.schema.Kit
     measured : pandas.DataFrame, optional
         The kit's ``test_results.csv`` as read (``None``: the kit has none).
 

@@ -95,7 +95,7 @@ def run(smk, main: Callable[[object], None]) -> None:
 #: thread-safe, and the GIL would serialise the jobs' Python anyway
 _JOB_LOCK = threading.Lock()
 _MAINS: dict[Path, Callable[[object], None]] = {}
-SCRIPTS = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
+SCRIPTS = Path(__file__).resolve().parents[2] / "workflow" / "scripts"
 
 
 class JobFailed(Exception):

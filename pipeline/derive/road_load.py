@@ -411,8 +411,8 @@ def coast_spin_force(transmission, line_pressure: Mapping, gear_ratios, final_dr
     SAE 2015-01-1140, Benchmarking and Modeling of a Conventional Mid-Size Car
     Using ALPHA (spin losses at the line pressure the car uses).
     """
-    from pipeline.line_pressure import pressure_for_gear
-    from pipeline.transmission import interp_spin_loss_Nm
+    from pipeline.derive.line_pressure import pressure_for_gear
+    from pipeline.derive.transmission import interp_spin_loss_Nm
 
     gears = [int(g) for g in transmission["gear"].values]
     speed_nodes = transmission["input_speed_rpm"].to_numpy()
