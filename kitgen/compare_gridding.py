@@ -8,7 +8,7 @@ with three other test-cell noise seeds, and two other engine shapes
 plateau, a large naturally aspirated V6). For each kit, in a temporary copy of
 the project, the real workflow builds every derived input once (default
 settings), and :mod:`kitgen.truth` writes the true inputs. Then for every
-method of :data:`pipeline.derive.engine_map.build.GRIDDING_METHODS`, ``engine.nc`` is made
+method of :data:`pipeline.derive.engine_map.gridding.GRIDDING_METHODS`, ``engine.nc`` is made
 by the engine rule's own call (``pipeline.derive.engine_map.build.kit_engine_map``, only
 ``gridding_method`` changed) and scored:
 
@@ -353,7 +353,7 @@ def markdown(df: pd.DataFrame, index_name: str = "") -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from pipeline.derive.engine_map.build import GRIDDING_METHODS
+    from pipeline.derive.engine_map.gridding import GRIDDING_METHODS
 
     parser = argparse.ArgumentParser(prog="python -m kitgen.compare_gridding", description=__doc__.splitlines()[0])
     parser.add_argument("--cycles-mirror", default=None, help="folder of EPA schedules (udds.csv, ...)")

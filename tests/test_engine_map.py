@@ -1,4 +1,4 @@
-"""Tests of pipeline.derive.engine_map.build: gridding, max torque, idle point, fuels, BSFC.
+"""Tests of pipeline.derive.engine_map: gridding, max torque, idle point, fuels, BSFC.
 
 Most expectations come from a synthetic engine whose truth the tests build
 (``truth_fuel_g_per_s``): a Willans-type fuel model with speed- and
@@ -18,7 +18,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import RegularGridInterpolator
 
-from pipeline.derive.engine_map import build as em
+from pipeline.derive.engine_map import build as em_build
+from pipeline.derive.engine_map import curves, fuels, gridding, surfaces
 from pipeline.errors import KitError, PipelineError
 from pipeline.workflow.config import DEFAULTS
 
@@ -91,7 +92,7 @@ def build(df, wot, **kw):
                 full_load_throttle_pct=99.0, map_fuel_lhv_MJ_per_kg=LHV_MAP, vehicle_fuel_lhv_MJ_per_kg=LHV_VEH,
                 **GRID)
     args.update(kw)
-    return em.build_engine_map(df, wot, **args)
+    return em_build.build_engine_map(df, wot, **args)
 
 
 @pytest.fixture(scope="module")
@@ -112,15 +113,15 @@ def lookup(ds, speed_rpm, torque_Nm, var="fuel_g_per_s"):
 
 def test_convert_fuel_by_energy_hand_calc():
     """1 g/s of E10 (41.047 MJ/kg) carries 41.047 kJ/s = 0.954315 g/s of Indolene (43.012 MJ/kg)."""
-    assert em.convert_fuel_by_energy(1.0, LHV_MAP, LHV_VEH) == pytest.approx(41.047 / 43.012, rel=1e-12)
-    assert em.convert_fuel_by_energy(1.0, LHV_MAP, LHV_VEH) == pytest.approx(0.954315, rel=1e-6)
-    np.testing.assert_allclose(em.convert_fuel_by_energy(np.array([0.0, 2.0]), 40.0, 40.0), [0.0, 2.0])
+    assert fuels.convert_fuel_by_energy(1.0, LHV_MAP, LHV_VEH) == pytest.approx(41.047 / 43.012, rel=1e-12)
+    assert fuels.convert_fuel_by_energy(1.0, LHV_MAP, LHV_VEH) == pytest.approx(0.954315, rel=1e-6)
+    np.testing.assert_allclose(fuels.convert_fuel_by_energy(np.array([0.0, 2.0]), 40.0, 40.0), [0.0, 2.0])
 
 
 def test_idle_fuel_from_fuel_meter_hand_calc():
     """0.21 g/s on the meter (vehicle fuel) / 0.9656 (BRIEF meter/bag) = 0.217481 g/s bag;
     x 43.012 / 41.047 = 0.227893 g/s E10."""
-    got = em.idle_fuel_on_map_basis(0.21, instrument="fuel_meter", fuel_lhv_MJ_per_kg=LHV_VEH,
+    got = fuels.idle_fuel_on_map_basis(0.21, instrument="fuel_meter", fuel_lhv_MJ_per_kg=LHV_VEH,
                                     map_fuel_lhv_MJ_per_kg=LHV_MAP, fuel_meter_ratio=0.9656)
     assert got == pytest.approx(0.21 / 0.9656 * 43.012 / 41.047, rel=1e-12)
     assert got == pytest.approx(0.227893, rel=1e-5)
@@ -129,23 +130,23 @@ def test_idle_fuel_from_fuel_meter_hand_calc():
 def test_idle_fuel_bag_and_dyno_need_no_ratio():
     """A bag or engine-dyno figure in the map fuel is taken as it is."""
     for instrument in ("bag", "engine_dyno"):
-        assert em.idle_fuel_on_map_basis(0.25, instrument=instrument, fuel_lhv_MJ_per_kg=LHV_MAP,
+        assert fuels.idle_fuel_on_map_basis(0.25, instrument=instrument, fuel_lhv_MJ_per_kg=LHV_MAP,
                                          map_fuel_lhv_MJ_per_kg=LHV_MAP) == 0.25
     with pytest.raises(ValueError, match="meter/bag ratio"):
-        em.idle_fuel_on_map_basis(0.25, instrument="fuel_meter", fuel_lhv_MJ_per_kg=LHV_MAP,
+        fuels.idle_fuel_on_map_basis(0.25, instrument="fuel_meter", fuel_lhv_MJ_per_kg=LHV_MAP,
                                   map_fuel_lhv_MJ_per_kg=LHV_MAP)
 
 
 def test_bsfc_hand_calc():
     """1 g/s at 3000 rpm, 100 Nm: P = 100 * 314.159 = 31.4159 kW; BSFC = 3600 / 31.4159 = 114.592 g/kWh."""
-    b = em.bsfc_g_per_kWh(np.array([1.0, 1.0, 1.0]), 3000.0, np.array([100.0, 0.0, -10.0]))
+    b = fuels.bsfc_g_per_kWh(np.array([1.0, 1.0, 1.0]), 3000.0, np.array([100.0, 0.0, -10.0]))
     assert b[0] == pytest.approx(114.5916, rel=1e-5)
     assert np.isnan(b[1]) and np.isnan(b[2])
 
 
 def test_brake_efficiency_hand_calc():
     """240 g/kWh of E10: eta = 3600 / (240 * 41.047) = 0.36544 (the BRIEF's 36-37 % band)."""
-    assert em.brake_efficiency(240.0, LHV_MAP) == pytest.approx(0.365435, rel=1e-5)
+    assert fuels.brake_efficiency(240.0, LHV_MAP) == pytest.approx(0.365435, rel=1e-5)
 
 
 # ----------------------------------------------------------------------------
@@ -228,7 +229,7 @@ def test_exact_at_measured_points(synth):
     ds = r.dataset
     pts = df.loc[df["kind"] == "map"]
     got = ds["fuel_g_per_s"].sel(speed_rpm=xr_index(pts["speed_rpm"]), torque_Nm=xr_index(pts["torque_Nm"]))
-    want = em.convert_fuel_by_energy(pts["fuel_g_per_s"].to_numpy(), LHV_MAP, LHV_VEH)
+    want = fuels.convert_fuel_by_energy(pts["fuel_g_per_s"].to_numpy(), LHV_MAP, LHV_VEH)
     np.testing.assert_allclose(got.values, want, rtol=1e-9)
     idle = float(ds["fuel_g_per_s"].sel(speed_rpm=IDLE_RPM, torque_Nm=0.0))
     assert idle == pytest.approx(float(truth_fuel_g_per_s(IDLE_RPM, 0.0)) * LHV_MAP / LHV_VEH, rel=1e-9)
@@ -263,7 +264,7 @@ def test_bsfc_on_grid_nan_where_no_power(synth):
     t = ds["torque_Nm"].values
     assert np.isnan(b[:, t <= 0]).all()
     pos = t > 0
-    want = em.bsfc_g_per_kWh(ds["fuel_g_per_s"].values[:, pos], ds["speed_rpm"].values[:, None], t[None, pos])
+    want = fuels.bsfc_g_per_kWh(ds["fuel_g_per_s"].values[:, pos], ds["speed_rpm"].values[:, None], t[None, pos])
     np.testing.assert_allclose(b[:, pos], want)
 
 
@@ -271,7 +272,7 @@ def test_key_numbers_match_truth(synth):
     """Peak torque 240 Nm at 4000 rpm (truth); peak power from the truth curve evaluated finely;
     peak efficiency of the truth model over the measured range."""
     df, _, r = synth
-    k = em.key_numbers(r.dataset, fuel_lhv_MJ_per_kg=LHV_VEH, map_fuel_lhv_MJ_per_kg=LHV_MAP,
+    k = em_build.key_numbers(r.dataset, fuel_lhv_MJ_per_kg=LHV_VEH, map_fuel_lhv_MJ_per_kg=LHV_MAP,
                        max_torque=r.max_torque, firing_speed_range_rpm=(1000.0, 6000.0))
     assert k["peak_torque_Nm"] == pytest.approx(240.0, rel=0.01)
     n = np.arange(1000.0, 6001.0)
@@ -304,7 +305,7 @@ def test_other_engine_without_chassis_dyno():
     sn, stq = 0.6, 1.8
     df, _ = synthetic_engine(seed=3, scale_n=sn, scale_t=stq, derated=(), wot=False)
     idle = 550.0
-    r = em.build_engine_map(df, None, idle_speed_rpm=idle,
+    r = em_build.build_engine_map(df, None, idle_speed_rpm=idle,
                             idle_fuel_map_g_per_s=float(truth_fuel_g_per_s(idle, 0.0, sn, stq)),
                             full_load_throttle_pct=99.0, map_fuel_lhv_MJ_per_kg=LHV_MAP,
                             vehicle_fuel_lhv_MJ_per_kg=LHV_MAP, **GRID)
@@ -328,7 +329,7 @@ def test_delaunay_reproduces_planes(a, b, c, seed):
     s = np.r_[rng.uniform(1000, 5000, 30), 1000, 1000, 5000, 5000]
     t = np.r_[rng.uniform(-50, 250, 30), -50, 250, -50, 250]
     sx, tx = np.arange(1000.0, 5001.0, 250.0), np.arange(-50.0, 251.0, 25.0)
-    grid = em.delaunay_fuel_grid(s, t, a + b * s + c * t, sx, tx)
+    grid = gridding.delaunay_fuel_grid(s, t, a + b * s + c * t, sx, tx)
     np.testing.assert_allclose(grid, a + b * sx[:, None] + c * tx[None, :], rtol=1e-9, atol=1e-9)
 
 
@@ -341,7 +342,7 @@ def test_invariants_hold_for_any_engine(scale_n, scale_t, idle_frac, seed, with_
     df, wot = synthetic_engine(seed=seed, scale_n=scale_n, scale_t=scale_t, wot=with_wot)
     idle = idle_frac * 1000 * scale_n
     idle_fuel = float(truth_fuel_g_per_s(idle, 0.0, scale_n, scale_t))
-    r = em.build_engine_map(df, wot, idle_speed_rpm=idle, idle_fuel_map_g_per_s=idle_fuel,
+    r = em_build.build_engine_map(df, wot, idle_speed_rpm=idle, idle_fuel_map_g_per_s=idle_fuel,
                             full_load_throttle_pct=99.0, map_fuel_lhv_MJ_per_kg=LHV_MAP,
                             vehicle_fuel_lhv_MJ_per_kg=LHV_MAP, **GRID)
     ds = r.dataset
@@ -362,7 +363,7 @@ def test_max_torque_curve_prefers_chassis_dyno_inside_its_span():
     two dyno points 10 rpm apart (two gears) are averaged."""
     fl = pd.DataFrame({"speed_rpm": [1000.0, 2000, 3000, 5000], "torque_Nm": [150.0, 180, 170, 200]})
     wot = pd.DataFrame({"engine_speed_rpm": [2000.0, 2990, 3010, 4000], "engine_torque_Nm": [200.0, 210, 214, 230]})
-    c = em.max_torque_curve(fl, wot, DEFAULTS.engine.wot_merge_tol_rpm)
+    c = curves.max_torque_curve(fl, wot, DEFAULTS.engine.wot_merge_tol_rpm)
     assert c["speed_rpm"].tolist() == [1000.0, 2000.0, 3000.0, 4000.0, 5000.0]
     assert c["torque_Nm"].tolist() == [150.0, 200.0, 212.0, 230.0, 200.0]
     assert c["source"].tolist() == ["engine_map", "wot_dyno", "wot_dyno", "wot_dyno", "engine_map"]
@@ -371,10 +372,10 @@ def test_max_torque_curve_prefers_chassis_dyno_inside_its_span():
 def test_curve_on_axis_extrapolates_linearly_and_clips():
     """Analytical: through (1000, -10) and (2000, -20), the line gives -5 at 500 and -30 at 3000;
     clipped to upper -8 it gives -8 at 500."""
-    out, ext = em.curve_on_axis([1000.0, 2000.0], [-10.0, -20.0], [500.0, 1500.0, 3000.0])
+    out, ext = curves.curve_on_axis([1000.0, 2000.0], [-10.0, -20.0], [500.0, 1500.0, 3000.0])
     np.testing.assert_allclose(out, [-5.0, -15.0, -30.0])
     assert ext.tolist() == [True, False, True]
-    out, _ = em.curve_on_axis([1000.0, 2000.0], [-10.0, -20.0], [500.0], upper_Nm=-8.0)
+    out, _ = curves.curve_on_axis([1000.0, 2000.0], [-10.0, -20.0], [500.0], upper_Nm=-8.0)
     assert out[0] == -8.0
 
 
@@ -393,7 +394,7 @@ def test_extrapolate_fuel_is_exact_for_a_willans_plane():
     n = rng.uniform(1000, 5000, 40)
     t = rng.uniform(10, 250, 40)
     q = lambda n, t: 0.01 + 2e-4 * t + 1e-7 * n  # noqa: E731
-    got = em.extrapolate_fuel([2000.0, 4000.0], [280.0, 260.0], n, t, q(n, t) * n / 60,
+    got = surfaces.extrapolate_fuel([2000.0, 4000.0], [280.0, 260.0], n, t, q(n, t) * n / 60,
                               DEFAULTS.engine.n_neighbours)
     np.testing.assert_allclose(got, q(np.array([2000.0, 4000.0]), np.array([280.0, 260.0]))
                                * np.array([2000.0, 4000.0]) / 60, rtol=1e-9)
@@ -401,9 +402,9 @@ def test_extrapolate_fuel_is_exact_for_a_willans_plane():
 
 def test_delaunay_rejects_collinear_points_and_uncovered_nodes():
     with pytest.raises(PipelineError, match="triangulated"):
-        em.delaunay_fuel_grid([1000.0, 2000, 3000], [10.0, 20, 30], [1.0, 2, 3], [1000.0, 2000], [10.0, 20])
+        gridding.delaunay_fuel_grid([1000.0, 2000, 3000], [10.0, 20, 30], [1.0, 2, 3], [1000.0, 2000], [10.0, 20])
     with pytest.raises(PipelineError, match="outside"):
-        em.delaunay_fuel_grid([1000.0, 2000, 1000], [0.0, 0, 100], [1.0, 2, 3], [1000.0, 2000], [0.0, 100])
+        gridding.delaunay_fuel_grid([1000.0, 2000, 1000], [0.0, 0, 100], [1.0, 2, 3], [1000.0, 2000], [0.0, 100])
 
 
 # ----------------------------------------------------------------------------
@@ -473,17 +474,17 @@ def _malibu_map():
     df, _ = read(kit, "engine_map")
     wot, _ = read(kit, "wot_dyno")
     eng = kit.config.engine
-    fuels = kit.config.fuels
-    map_lhv = fuels[eng.map_fuel.value].lhv_MJ_per_kg.value
+    kit_fuels = kit.config.fuels
+    map_lhv = kit_fuels[eng.map_fuel.value].lhv_MJ_per_kg.value
     idle = eng.idle_fuel_g_per_s
     ratio = 0.9656  # BRIEF: the meter read 96.56 % of the bag fuel
-    idle_map = em.idle_fuel_on_map_basis(idle.value, instrument=idle.instrument,
-                                         fuel_lhv_MJ_per_kg=fuels[idle.fuel].lhv_MJ_per_kg.value,
+    idle_map = fuels.idle_fuel_on_map_basis(idle.value, instrument=idle.instrument,
+                                         fuel_lhv_MJ_per_kg=kit_fuels[idle.fuel].lhv_MJ_per_kg.value,
                                          map_fuel_lhv_MJ_per_kg=map_lhv, fuel_meter_ratio=ratio)
-    r = em.build_engine_map(df, wot, idle_speed_rpm=eng.idle_speed_rpm.value, idle_fuel_map_g_per_s=idle_map,
+    r = em_build.build_engine_map(df, wot, idle_speed_rpm=eng.idle_speed_rpm.value, idle_fuel_map_g_per_s=idle_map,
                             full_load_throttle_pct=eng.full_load_throttle_pct.value,
                             map_fuel_lhv_MJ_per_kg=map_lhv,
-                            vehicle_fuel_lhv_MJ_per_kg=fuels["vehicle"].lhv_MJ_per_kg.value, **GRID)
+                            vehicle_fuel_lhv_MJ_per_kg=kit_fuels["vehicle"].lhv_MJ_per_kg.value, **GRID)
     return kit, df, r
 
 
@@ -506,10 +507,10 @@ def test_malibu_key_numbers_match_brief():
     """BRIEF: rated 259 Nm and 147 kW; peak brake efficiency about 36-37 %, min BSFC about 235-240 g/kWh on E10
     (tolerances: 2 % on torque, 3 % on power, the BRIEF's band widened by 1 point / 5 g/kWh for 'about')."""
     kit, df, r = _malibu_map()
-    fuels = kit.config.fuels
+    kit_fuels = kit.config.fuels
     firing = df.loc[df["kind"] != "motoring", "speed_rpm"]
-    k = em.key_numbers(r.dataset, fuel_lhv_MJ_per_kg=fuels["vehicle"].lhv_MJ_per_kg.value,
-                       map_fuel_lhv_MJ_per_kg=fuels[kit.config.engine.map_fuel.value].lhv_MJ_per_kg.value,
+    k = em_build.key_numbers(r.dataset, fuel_lhv_MJ_per_kg=kit_fuels["vehicle"].lhv_MJ_per_kg.value,
+                       map_fuel_lhv_MJ_per_kg=kit_fuels[kit.config.engine.map_fuel.value].lhv_MJ_per_kg.value,
                        max_torque=r.max_torque, firing_speed_range_rpm=(firing.min(), firing.max()))
     assert k["peak_torque_Nm"] == pytest.approx(259.0, rel=0.02)
     assert k["peak_power_kW"] == pytest.approx(147.0, rel=0.03)
@@ -530,7 +531,7 @@ def test_clough_tocher_reproduces_planes(a, b, c, seed):
     s = np.r_[rng.uniform(1000, 5000, 30), 1000, 1000, 5000, 5000]
     t = np.r_[rng.uniform(-50, 250, 30), -50, 250, -50, 250]
     sx, tx = np.arange(1000.0, 5001.0, 250.0), np.arange(-50.0, 251.0, 25.0)
-    grid = em.clough_tocher_fuel_grid(s, t, a + b * s + c * t, sx, tx)
+    grid = gridding.clough_tocher_fuel_grid(s, t, a + b * s + c * t, sx, tx)
     np.testing.assert_allclose(grid, a + b * sx[:, None] + c * tx[None, :], rtol=1e-6, atol=1e-6)
 
 
@@ -547,8 +548,8 @@ def test_clough_tocher_is_exact_at_points_and_smoother_than_linear():
     t = tt.ravel() + np.where((tt.ravel() > 0) & (tt.ravel() < 200), rng.uniform(-10, 10, tt.size), 0)
     sx, tx = np.arange(1000.0, 5001.0, 100.0), np.arange(0.0, 201.0, 5.0)
     truth = f(sx[:, None], tx[None, :])
-    lin = em.GRIDDING_METHODS["delaunay_linear"](s, t, f(s, t), sx, tx)
-    ct = em.GRIDDING_METHODS["clough_tocher"](s, t, f(s, t), sx, tx)
+    lin = gridding.GRIDDING_METHODS["delaunay_linear"](s, t, f(s, t), sx, tx)
+    ct = gridding.GRIDDING_METHODS["clough_tocher"](s, t, f(s, t), sx, tx)
     for grid in (lin, ct):  # the corners are points and grid nodes
         for i, j in ((0, 0), (0, -1), (-1, 0), (-1, -1)):
             assert grid[i, j] == pytest.approx(truth[i, j], rel=1e-12)
@@ -575,9 +576,9 @@ def test_surface_residual_carries_the_surface_between_points():
     rounding); the linear triangles read high between points of a convex surface (chords lie above it)."""
     s, t, sx, tx = _jittered_lattice()
     truth = _quadratic_q(sx[:, None], tx[None, :])
-    grid = em.surface_residual_fuel_grid(s, t, _quadratic_q(s, t), sx, tx, surface=_quadratic_q)
+    grid = gridding.surface_residual_fuel_grid(s, t, _quadratic_q(s, t), sx, tx, surface=_quadratic_q)
     np.testing.assert_allclose(grid, truth, rtol=1e-12, atol=1e-15)
-    lin = em.delaunay_fuel_grid(s, t, _quadratic_q(s, t), sx, tx)
+    lin = gridding.delaunay_fuel_grid(s, t, _quadratic_q(s, t), sx, tx)
     assert (lin - truth).min() > -1e-15 and (lin - truth).max() > 1e-5  # never below, visibly above
 
 
@@ -592,7 +593,7 @@ def test_surface_residual_is_exact_at_the_points_whatever_the_surface():
     def plane(a, b):
         return 0.004 + 0.07e-3 * np.asarray(b, float) + 0.0 * np.asarray(a, float)
 
-    grid = em.surface_residual_fuel_grid(s, t, f, sx, tx, surface=plane)
+    grid = gridding.surface_residual_fuel_grid(s, t, f, sx, tx, surface=plane)
     i = np.round((s - sx[0]) / 50.0).astype(int)
     j = np.round((t - tx[0]) / 5.0).astype(int)
     np.testing.assert_allclose(grid[i, j], f, rtol=1e-12)
@@ -609,9 +610,9 @@ def test_willans_linear_reproduces_a_willans_plane():
         return (0.02 + 1e-5 * n + 2.5e-5 * np.asarray(tq, float) * n) / (n / 60.0)
 
     truth = fuel_per_rev(sx[:, None], tx[None, :])
-    grid = em.willans_fuel_grid(s, t, fuel_per_rev(s, t), sx, tx)
+    grid = gridding.willans_fuel_grid(s, t, fuel_per_rev(s, t), sx, tx)
     np.testing.assert_allclose(grid, truth, rtol=1e-9)
-    lin = em.delaunay_fuel_grid(s, t, fuel_per_rev(s, t), sx, tx)
+    lin = gridding.delaunay_fuel_grid(s, t, fuel_per_rev(s, t), sx, tx)
     assert np.abs(lin / truth - 1).max() > 1e-4
 
 
@@ -631,9 +632,9 @@ def test_build_with_the_new_methods_keeps_the_map_invariants(synth, method):
         np.testing.assert_array_equal(ds[name].values, d0[name].values)
     pts = df.loc[df["kind"] == "map"]
     got = ds["fuel_g_per_s"].sel(speed_rpm=xr_index(pts["speed_rpm"]), torque_Nm=xr_index(pts["torque_Nm"]))
-    np.testing.assert_allclose(got.values, em.convert_fuel_by_energy(pts["fuel_g_per_s"].to_numpy(), LHV_MAP,
+    np.testing.assert_allclose(got.values, fuels.convert_fuel_by_energy(pts["fuel_g_per_s"].to_numpy(), LHV_MAP,
                                                                       LHV_VEH), rtol=1e-9)
-    idle_vehicle = em.convert_fuel_by_energy(float(truth_fuel_g_per_s(IDLE_RPM, 0.0)), LHV_MAP, LHV_VEH)
+    idle_vehicle = fuels.convert_fuel_by_energy(float(truth_fuel_g_per_s(IDLE_RPM, 0.0)), LHV_MAP, LHV_VEH)
     assert ds["fuel_g_per_s"].sel(speed_rpm=IDLE_RPM, torque_Nm=0.0).item() == pytest.approx(idle_vehicle,
                                                                                              rel=1e-9)
     assert not np.array_equal(f, d0["fuel_g_per_s"].values)
@@ -652,7 +653,7 @@ def test_willans_surface_is_zero_on_motoring_and_recovers_a_willans_engine():
     rng = np.random.default_rng(5)
     n = rng.uniform(1000, 5000, 60)
     t = rng.uniform(5, 200, 60)
-    surface, used = em.fit_willans_surface(n, t, q(n, t) * n / 60.0, tmot, 1)
+    surface, used = surfaces.fit_willans_surface(n, t, q(n, t) * n / 60.0, tmot, 1)
     assert used == 1
     nn, tt = np.meshgrid(np.linspace(700, 6000, 12), np.linspace(0, 250, 11), indexing="ij")
     np.testing.assert_allclose(surface(nn, tt), q(nn, tt) * nn / 60.0, rtol=1e-9, atol=1e-12)
@@ -694,12 +695,12 @@ def test_surface_residual_beats_linear_between_points_of_the_synthetic_engine():
 def test_a_method_that_needs_the_surface_refuses_to_run_without_it(synth):
     """``grid_fuel`` with ``surface_residual`` and no surface stops with a message, not a silent plain grid."""
     _, _, r = synth
-    extent = em.GridExtent(r.dataset["speed_rpm"].values, r.dataset["torque_Nm"].values,
+    extent = em_build.GridExtent(r.dataset["speed_rpm"].values, r.dataset["torque_Nm"].values,
                            r.dataset["max_torque_Nm"].values, r.dataset["motoring_torque_Nm"].values, [])
     with pytest.raises(ValueError, match="surface_residual.*surface"):
-        em.grid_fuel(r.points, extent, gridding_method="surface_residual")
+        em_build.grid_fuel(r.points, extent, gridding_method="surface_residual")
     with pytest.raises(ValueError, match="willans_residual.*willans_surface"):
-        em.grid_fuel(r.points, extent, gridding_method="willans_residual", surfaces={"surface": lambda n, t: n})
+        em_build.grid_fuel(r.points, extent, gridding_method="willans_residual", surfaces={"surface": lambda n, t: n})
 
 
 def test_unknown_gridding_method_fails_before_any_work(synth):

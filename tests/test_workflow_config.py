@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from conftest import ROOT
-from pipeline.derive.engine_map import build as em
+from pipeline.derive.engine_map import build, gridding
 from pipeline.kit.schema import TorqueConverter
 from pipeline.derive.torque_converter import converter_table
 from pipeline.workflow.config import DEFAULTS, WorkflowConfig, workflow_config
@@ -35,7 +35,7 @@ def test_grid_params_are_exactly_what_build_engine_map_requires():
     """Every workflow setting build_engine_map needs comes from the model, and nothing else does."""
     kit_values = {"idle_speed_rpm", "idle_fuel_map_g_per_s", "full_load_throttle_pct", "map_fuel_lhv_MJ_per_kg",
                   "vehicle_fuel_lhv_MJ_per_kg"}
-    assert set(DEFAULTS.engine.grid_params()) == _required_keywords(em.build_engine_map) - kit_values
+    assert set(DEFAULTS.engine.grid_params()) == _required_keywords(build.build_engine_map) - kit_values
 
 
 def test_transmission_params_are_what_transmission_tables_requires():
@@ -68,12 +68,12 @@ def test_bad_values_name_file_key_and_what_was_found(config, key, found):
 def test_unknown_gridding_method_lists_the_known_ones():
     with pytest.raises(ValueError) as err:
         workflow_config({"engine": {"gridding_method": "nope"}})
-    for name in em.GRIDDING_METHODS:
+    for name in gridding.GRIDDING_METHODS:
         assert name in str(err.value)
 
 
 def test_every_registered_gridding_method_is_accepted():
-    for name in em.GRIDDING_METHODS:
+    for name in gridding.GRIDDING_METHODS:
         assert workflow_config({"engine": {"gridding_method": name}}).engine.gridding_method == name
 
 

@@ -50,7 +50,7 @@ import pandas as pd
 import xarray as xr
 
 from pipeline.derive import chain
-from pipeline.derive.engine_map import build as em
+from pipeline.derive.engine_map import surfaces as em
 from pipeline.derive import inertia as inertia_mod
 from pipeline.errors import PipelineError
 from pipeline.kit.kinds import KINDS

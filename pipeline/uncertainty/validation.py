@@ -43,7 +43,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from pipeline.derive.engine_map import build as em
+from pipeline.derive.engine_map import surfaces as em
 from pipeline.provenance import write_netcdf
 from pipeline.uncertainty.resampling import _gcv_fuel_surface, residual_bootstrap
 

@@ -58,14 +58,14 @@ class EngineConfig(_Block):
         25.0, description="Chassis-dyno full-pedal points closer than this in speed are merged [rpm].")
     gridding_method: str = Field(
         "willans_residual", description="How scattered fuel is gridded: a name of "
-                                       "pipeline.derive.engine_map.build.GRIDDING_METHODS.")
+                                       "pipeline.derive.engine_map.gridding.GRIDDING_METHODS.")
     spindown_end_speed_rpm: PositiveFloat = Field(
         500.0, description="The spin-down inertia fit matches the trace down to this speed [rpm].")
 
     @field_validator("gridding_method")
     @classmethod
     def _known_method(cls, name: str) -> str:
-        from pipeline.derive.engine_map.build import GRIDDING_METHODS
+        from pipeline.derive.engine_map.gridding import GRIDDING_METHODS
 
         if name not in GRIDDING_METHODS:
             raise ValueError(f"expected one of {sorted(GRIDDING_METHODS)}, found {name!r}")

@@ -37,7 +37,7 @@ rule engine_map:
         vehicle=kit_file("vehicle"),
         fuel_meter=_engine_fuel_meter,
         inertia="derived/{vehicle}/parts/inertia.json",
-        code=code("pipeline/derive/chain.py", "pipeline/derive/engine_map/build.py", "workflow/scripts/engine_map.py"),
+        code=code("pipeline/derive/chain.py", *ENGINE_MAP_CODE, "workflow/scripts/engine_map.py"),
     output:
         nc="derived/{vehicle}/engine.nc",
         prov="derived/{vehicle}/engine.nc.prov.json",

@@ -7,7 +7,7 @@
 from pipeline.uncertainty.sets import INPUT_NAMES, JOINT, present_inputs  # noqa: E402  (light: read at parse time)
 
 UNCERTAINTY = WORKFLOW_CONFIG.uncertainty
-UNCERTAINTY_CODE = ["pipeline/uncertainty/resampling.py", "pipeline/uncertainty/sets.py", "pipeline/derive/chain.py", "pipeline/derive/engine_map/build.py", "pipeline/derive/inertia.py",
+UNCERTAINTY_CODE = ["pipeline/uncertainty/resampling.py", "pipeline/uncertainty/sets.py", "pipeline/derive/chain.py", *ENGINE_MAP_CODE, "pipeline/derive/inertia.py",
                     "pipeline/derive/transmission.py", "pipeline/derive/torque_converter.py", "pipeline/derive/line_pressure.py",
                     "pipeline/derive/road_load.py", "pipeline/derive/fuel_meter.py", "pipeline/derive/accessories.py",
                     "workflow/scripts/uncertainty_batch.py"]

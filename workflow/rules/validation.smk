@@ -7,7 +7,7 @@
 # uncertainty step's, so --profile profiles/slurm spreads them.
 
 VALIDATION = WORKFLOW_CONFIG.validation
-VALIDATION_CODE = ["pipeline/uncertainty/validation.py", "pipeline/uncertainty/resampling.py", "pipeline/derive/chain.py", "pipeline/derive/engine_map/build.py"]
+VALIDATION_CODE = ["pipeline/uncertainty/validation.py", "pipeline/uncertainty/resampling.py", "pipeline/derive/chain.py", *ENGINE_MAP_CODE]
 
 
 def _derived_set(v):
