@@ -127,7 +127,7 @@ def method_engine(project: Path, method: str, inertia: dict):
     kit = load_kit(VEHICLE, project)
     df, meta = read(kit, "engine_map")
     wot, wmeta = read(kit, "wot_dyno")
-    grid = {**DEFAULTS.engine.grid_params(), "gridding_method": method}
+    grid = em.GridSettings(**{**DEFAULTS.engine.grid_params(), "gridding_method": method})
     ratio = None
     if kit.config.engine.idle_fuel_g_per_s.instrument == "fuel_meter":
         ratio = json.loads((project / "derived" / VEHICLE / "parts" / "fuel_meter.json").read_text())[

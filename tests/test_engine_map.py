@@ -8,6 +8,7 @@ and two derated full-load points that a chassis-dyno curve corrects.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -28,7 +29,7 @@ LHV_MAP = 41.047  # BRIEF: 87 AKI E10
 LHV_VEH = 43.012  # BRIEF: Tier II Indolene
 IDLE_RPM = 650.0
 DERATED_RPM = (2500, 3000)
-GRID = DEFAULTS.engine.grid_params()  # the workflow's defaults
+GRID = em_build.GridSettings(**DEFAULTS.engine.grid_params())  # the workflow's defaults
 
 
 # ----------------------------------------------------------------------------
@@ -88,11 +89,14 @@ def synthetic_engine(seed=0, noise=0.005, scale_n=1.0, scale_t=1.0, derated=DERA
 
 
 def build(df, wot, **kw):
-    args = dict(idle_speed_rpm=IDLE_RPM, idle_fuel_map_g_per_s=float(truth_fuel_g_per_s(IDLE_RPM, 0.0)),
-                full_load_throttle_pct=99.0, map_fuel_lhv_MJ_per_kg=LHV_MAP, vehicle_fuel_lhv_MJ_per_kg=LHV_VEH,
-                **GRID)
-    args.update(kw)
-    return em_build.build_engine_map(df, wot, **args)
+    """The synthetic engine gridded with the workflow's defaults; ``kw`` replaces kit values or settings."""
+    engine = em_build.KitEngine(idle_speed_rpm=IDLE_RPM, idle_fuel_map_g_per_s=float(truth_fuel_g_per_s(IDLE_RPM, 0.0)),
+                                full_load_throttle_pct=99.0, map_fuel_lhv_MJ_per_kg=LHV_MAP,
+                                vehicle_fuel_lhv_MJ_per_kg=LHV_VEH)
+    kit_keys = {f.name for f in dataclasses.fields(em_build.KitEngine)}
+    engine = dataclasses.replace(engine, **{k: v for k, v in kw.items() if k in kit_keys})
+    grid = dataclasses.replace(GRID, **{k: v for k, v in kw.items() if k not in kit_keys})
+    return em_build.build_engine_map(df, wot, engine, grid)
 
 
 @pytest.fixture(scope="module")
@@ -305,10 +309,12 @@ def test_other_engine_without_chassis_dyno():
     sn, stq = 0.6, 1.8
     df, _ = synthetic_engine(seed=3, scale_n=sn, scale_t=stq, derated=(), wot=False)
     idle = 550.0
-    r = em_build.build_engine_map(df, None, idle_speed_rpm=idle,
-                            idle_fuel_map_g_per_s=float(truth_fuel_g_per_s(idle, 0.0, sn, stq)),
-                            full_load_throttle_pct=99.0, map_fuel_lhv_MJ_per_kg=LHV_MAP,
-                            vehicle_fuel_lhv_MJ_per_kg=LHV_MAP, **GRID)
+    engine = em_build.KitEngine(idle_speed_rpm=idle,
+                                idle_fuel_map_g_per_s=float(truth_fuel_g_per_s(idle, 0.0, sn, stq)),
+                                full_load_throttle_pct=99.0,
+                                map_fuel_lhv_MJ_per_kg=LHV_MAP,
+                                vehicle_fuel_lhv_MJ_per_kg=LHV_MAP)
+    r = em_build.build_engine_map(df, None, engine, GRID)
     ds = r.dataset
     assert ds["speed_rpm"].values[0] <= 0.9 * idle and ds["speed_rpm"].values[-1] > 6000 * sn
     assert not np.isnan(ds["fuel_g_per_s"].values).any()
@@ -342,9 +348,12 @@ def test_invariants_hold_for_any_engine(scale_n, scale_t, idle_frac, seed, with_
     df, wot = synthetic_engine(seed=seed, scale_n=scale_n, scale_t=scale_t, wot=with_wot)
     idle = idle_frac * 1000 * scale_n
     idle_fuel = float(truth_fuel_g_per_s(idle, 0.0, scale_n, scale_t))
-    r = em_build.build_engine_map(df, wot, idle_speed_rpm=idle, idle_fuel_map_g_per_s=idle_fuel,
-                            full_load_throttle_pct=99.0, map_fuel_lhv_MJ_per_kg=LHV_MAP,
-                            vehicle_fuel_lhv_MJ_per_kg=LHV_MAP, **GRID)
+    engine = em_build.KitEngine(idle_speed_rpm=idle,
+                                idle_fuel_map_g_per_s=idle_fuel,
+                                full_load_throttle_pct=99.0,
+                                map_fuel_lhv_MJ_per_kg=LHV_MAP,
+                                vehicle_fuel_lhv_MJ_per_kg=LHV_MAP)
+    r = em_build.build_engine_map(df, wot, engine, GRID)
     ds = r.dataset
     s, t, f = ds["speed_rpm"].values, ds["torque_Nm"].values, ds["fuel_g_per_s"].values
     assert s[0] <= 0.9 * idle and s[-1] > df["speed_rpm"].max()
@@ -481,10 +490,12 @@ def _malibu_map():
     idle_map = fuels.idle_fuel_on_map_basis(idle.value, instrument=idle.instrument,
                                          fuel_lhv_MJ_per_kg=kit_fuels[idle.fuel].lhv_MJ_per_kg.value,
                                          map_fuel_lhv_MJ_per_kg=map_lhv, fuel_meter_ratio=ratio)
-    r = em_build.build_engine_map(df, wot, idle_speed_rpm=eng.idle_speed_rpm.value, idle_fuel_map_g_per_s=idle_map,
-                            full_load_throttle_pct=eng.full_load_throttle_pct.value,
-                            map_fuel_lhv_MJ_per_kg=map_lhv,
-                            vehicle_fuel_lhv_MJ_per_kg=kit_fuels["vehicle"].lhv_MJ_per_kg.value, **GRID)
+    engine = em_build.KitEngine(idle_speed_rpm=eng.idle_speed_rpm.value,
+                                idle_fuel_map_g_per_s=idle_map,
+                                full_load_throttle_pct=eng.full_load_throttle_pct.value,
+                                map_fuel_lhv_MJ_per_kg=map_lhv,
+                                vehicle_fuel_lhv_MJ_per_kg=kit_fuels["vehicle"].lhv_MJ_per_kg.value)
+    r = em_build.build_engine_map(df, wot, engine, GRID)
     return kit, df, r
 
 

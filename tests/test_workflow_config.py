@@ -8,6 +8,7 @@ config/config.yaml, and the signatures of the functions the rules call.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 
 import pytest
@@ -31,11 +32,19 @@ def test_shipped_config_validates_and_sets_nothing_but_the_mirror():
     assert workflow_config(raw) == WorkflowConfig()
 
 
+def _required_fields(record) -> set[str]:
+    return {f.name for f in dataclasses.fields(record)
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING}
+
+
 def test_grid_params_are_exactly_what_build_engine_map_requires():
-    """Every workflow setting build_engine_map needs comes from the model, and nothing else does."""
-    kit_values = {"idle_speed_rpm", "idle_fuel_map_g_per_s", "full_load_throttle_pct", "map_fuel_lhv_MJ_per_kg",
-                  "vehicle_fuel_lhv_MJ_per_kg"}
-    assert set(DEFAULTS.engine.grid_params()) == _required_keywords(build.build_engine_map) - kit_values
+    """Every workflow setting build_engine_map needs comes from the model, and nothing else does: it takes the
+    kit's values and the settings as two records, and the settings' record requires exactly the model's fields."""
+    assert list(inspect.signature(build.build_engine_map).parameters)[2:4] == ["engine", "grid"]
+    assert set(DEFAULTS.engine.grid_params()) == _required_fields(build.GridSettings)
+    assert _required_fields(build.KitEngine) == {"idle_speed_rpm", "idle_fuel_map_g_per_s", "full_load_throttle_pct",
+                                                 "map_fuel_lhv_MJ_per_kg", "vehicle_fuel_lhv_MJ_per_kg"}
+    build.GridSettings(**DEFAULTS.engine.grid_params())  # the rule's params make the record as they are
 
 
 def test_transmission_params_are_what_transmission_tables_requires():

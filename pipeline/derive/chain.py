@@ -86,7 +86,8 @@ def engine_piece(kit, engine_map: pd.DataFrame, wot_dyno: pd.DataFrame, inertia:
     inertia : mapping
         ``parts/inertia.json``'s ``inertia`` entries.
     grid : mapping
-        The engine block's gridding settings (``EngineConfig.grid_params()``).
+        The engine block's gridding settings as the rule passes them (``EngineConfig.grid_params()``), made
+        the method's record here (:class:`pipeline.derive.engine_map.build.GridSettings`).
     ratio : float or None
         The meter/bag fuel ratio (:func:`fuel_meter_ratio`).
     file, wot_file : str
@@ -98,8 +99,8 @@ def engine_piece(kit, engine_map: pd.DataFrame, wot_dyno: pd.DataFrame, inertia:
         As :func:`pipeline.derive.engine_map.build.kit_engine_map`.
     """
     kw = {"file": file, "wot_file": wot_file} if file else {}
-    return em.kit_engine_map(kit, engine_map, wot_dyno, inertia=inertia, grid=dict(grid), fuel_meter_ratio=ratio,
-                             **kw)
+    return em.kit_engine_map(kit, engine_map, wot_dyno, inertia=inertia, grid=em.GridSettings(**grid),
+                             fuel_meter_ratio=ratio, **kw)
 
 
 def transmission_piece(kit, efficiency: pd.DataFrame, spin_loss: pd.DataFrame, line_pressure: pd.DataFrame,

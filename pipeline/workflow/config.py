@@ -72,7 +72,8 @@ class EngineConfig(_Block):
         return name
 
     def grid_params(self) -> dict:
-        """The fields :func:`pipeline.derive.engine_map.build.build_engine_map` takes."""
+        """The fields of :class:`pipeline.derive.engine_map.build.GridSettings`, the settings
+        :func:`~pipeline.derive.engine_map.build.build_engine_map` takes, as a plain dict (a rule's ``params:``)."""
         return self.subset("speed_step_rpm", "torque_step_Nm", "idle_margin_frac", "speed_margin_frac",
                            "torque_margin_frac", "fit_degree", "edge_points_per_side", "n_neighbours",
                            "throttle_tolerance_pct", "idle_torque_Nm", "wot_merge_tol_rpm", "gridding_method")

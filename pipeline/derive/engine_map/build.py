@@ -64,6 +64,97 @@ from pipeline.derive.engine_map.surfaces import _fuel_per_rev, extrapolate_fuel,
 from pipeline.derive.engine_map.gridding import _surfaces_taken, edge_points, grid_axes, gridding_function
 
 
+@dataclasses.dataclass(frozen=True)
+class KitEngine:
+    """What the method takes from the kit: the idle point, the full-load throttle and the two fuels.
+
+    Attributes
+    ----------
+    idle_speed_rpm : float
+        Idle speed [rpm].
+    idle_fuel_map_g_per_s : float
+        Idle fuel rate on the map basis (see :func:`~pipeline.derive.engine_map.fuels.idle_fuel_on_map_basis`)
+        [g/s].
+    full_load_throttle_pct : float
+        The car's own full-load throttle [%].
+    map_fuel_lhv_MJ_per_kg, vehicle_fuel_lhv_MJ_per_kg : float
+        Lower heating values of the map fuel and the vehicle-test fuel [MJ/kg].
+    """
+
+    idle_speed_rpm: float
+    idle_fuel_map_g_per_s: float
+    full_load_throttle_pct: float
+    map_fuel_lhv_MJ_per_kg: float
+    vehicle_fuel_lhv_MJ_per_kg: float
+
+
+@dataclasses.dataclass(frozen=True)
+class GridSettings:
+    """The method's settings: the workflow's ``engine`` block, whose fields hold the defaults.
+
+    Made from ``EngineConfig.grid_params()`` (:mod:`pipeline.workflow.config`), the dict the
+    ``engine_map`` rule passes through ``params:``: ``GridSettings(**grid_params)``.
+
+    Attributes
+    ----------
+    speed_step_rpm, torque_step_Nm : float
+        Grid resolution [rpm], [Nm].
+    idle_margin_frac : float
+        The grid starts at ``(1 - idle_margin_frac) * idle_speed_rpm`` (or
+        lower, if a point is lower) [-].
+    speed_margin_frac : float
+        The grid ends this fraction of the top measured speed above it [-].
+    torque_margin_frac : float
+        The grid's torque axis reaches this fraction of the torque span below
+        the lowest motoring torque and above the highest max torque [-].
+    fit_degree : int
+        Degree of the loose surface (see :func:`~pipeline.derive.engine_map.surfaces.fit_fuel_surface`).
+    edge_points_per_side : int
+        Estimated points per grid side (see :func:`~pipeline.derive.engine_map.gridding.edge_points`).
+    n_neighbours : int
+        Neighbours for the max-torque fuel extrapolation (see
+        :func:`~pipeline.derive.engine_map.surfaces.extrapolate_fuel`).
+    throttle_tolerance_pct : float
+        See :func:`~pipeline.derive.engine_map.checks.drop_derated_full_load` [%].
+    idle_torque_Nm : float
+        Brake torque of the idle point [Nm] (0: idling unloaded).
+    wot_merge_tol_rpm : float
+        See :func:`~pipeline.derive.engine_map.curves.max_torque_curve` [rpm].
+    gridding_method : str
+        How the scattered fuel is put on the grid: a name of
+        :data:`~pipeline.derive.engine_map.gridding.GRIDDING_METHODS` (``delaunay_linear``, the study's).
+    motoring_anchors : bool
+        Triangulate the motoring points (fuel 0), with the motoring curve
+        extended to the grid's first and last speed, as measured points.
+    fit_motoring : bool
+        Include the motoring points in the loose surface fit, so its
+        extension below the lowest firing torque heads to zero fuel at
+        motoring.
+    per_rev : bool
+        Triangulate fuel per revolution and multiply by speed at each node
+        (still exact at the points); fuel per revolution is close to linear
+        in torque and flat in speed, so linear triangles follow it better
+        than fuel flow, above all in the sparse gap between idle and the
+        lowest mapped speed.
+    """
+
+    speed_step_rpm: float
+    torque_step_Nm: float
+    idle_margin_frac: float
+    speed_margin_frac: float
+    torque_margin_frac: float
+    fit_degree: int
+    edge_points_per_side: int
+    n_neighbours: int
+    throttle_tolerance_pct: float
+    idle_torque_Nm: float
+    wot_merge_tol_rpm: float
+    gridding_method: str
+    motoring_anchors: bool = True
+    fit_motoring: bool = True
+    per_rev: bool = True
+
+
 @dataclasses.dataclass
 class EngineMap:
     """Result of :func:`build_engine_map`.
@@ -474,39 +565,9 @@ def engine_dataset(fuel_map_g_per_s, extent: GridExtent, *, map_fuel_lhv_MJ_per_
     )
 
 
-def build_engine_map(
-    map_df: pd.DataFrame,
-    wot_df: pd.DataFrame | None,
-    *,
-    idle_speed_rpm: float,
-    idle_fuel_map_g_per_s: float,
-    full_load_throttle_pct: float,
-    map_fuel_lhv_MJ_per_kg: float,
-    vehicle_fuel_lhv_MJ_per_kg: float,
-    throttle_tolerance_pct: float,
-    idle_torque_Nm: float,
-    speed_step_rpm: float,
-    torque_step_Nm: float,
-    idle_margin_frac: float,
-    speed_margin_frac: float,
-    torque_margin_frac: float,
-    fit_degree: int,
-    edge_points_per_side: int,
-    n_neighbours: int,
-    wot_merge_tol_rpm: float,
-    gridding_method: str,
-    motoring_anchors: bool = True,
-    fit_motoring: bool = True,
-    per_rev: bool = True,
-    file: str = "engine_map.csv",
-    wot_file: str = "wot_dyno.csv",
-):
+def build_engine_map(map_df: pd.DataFrame, wot_df: pd.DataFrame | None, engine: KitEngine, grid: GridSettings, *,
+                     file: str = "engine_map.csv", wot_file: str = "wot_dyno.csv"):
     """Grid an engine's fuel map and its torque curves (the whole method, its five steps in turn).
-
-    The workflow's settings (every argument from ``throttle_tolerance_pct``
-    to ``gridding_method``) come from the validated configuration,
-    ``pipeline.workflow.config.EngineConfig.grid_params()``, whose fields
-    hold the defaults.
 
     Parameters
     ----------
@@ -514,53 +575,10 @@ def build_engine_map(
         ``engine_map.csv`` (canonical columns, index = file line), map fuel.
     wot_df : pandas.DataFrame or None
         ``wot_dyno.csv`` full-pedal points, or ``None``.
-    idle_speed_rpm : float
-        Idle speed [rpm].
-    idle_fuel_map_g_per_s : float
-        Idle fuel rate on the map basis (see :func:`idle_fuel_on_map_basis`) [g/s].
-    full_load_throttle_pct : float
-        The car's own full-load throttle [%].
-    map_fuel_lhv_MJ_per_kg, vehicle_fuel_lhv_MJ_per_kg : float
-        Lower heating values of the map fuel and the vehicle-test fuel [MJ/kg].
-    throttle_tolerance_pct : float
-        See :func:`drop_derated_full_load` [%].
-    idle_torque_Nm : float
-        Brake torque of the idle point [Nm] (0: idling unloaded).
-    speed_step_rpm, torque_step_Nm : float
-        Grid resolution [rpm], [Nm].
-    idle_margin_frac : float
-        The grid starts at ``(1 - idle_margin_frac) * idle_speed_rpm`` (or
-        lower, if a point is lower) [-].
-    speed_margin_frac : float
-        The grid ends this fraction of the top measured speed above it [-].
-    torque_margin_frac : float
-        The grid's torque axis reaches this fraction of the torque span below
-        the lowest motoring torque and above the highest max torque [-].
-    fit_degree : int
-        Degree of the loose surface (see :func:`fit_fuel_surface`).
-    edge_points_per_side : int
-        Estimated points per grid side (see :func:`edge_points`).
-    n_neighbours : int
-        Neighbours for the max-torque fuel extrapolation (see
-        :func:`extrapolate_fuel`).
-    wot_merge_tol_rpm : float
-        See :func:`max_torque_curve` [rpm].
-    gridding_method : str
-        How the scattered fuel is put on the grid: a name of
-        :data:`GRIDDING_METHODS` (``delaunay_linear``, the study's).
-    motoring_anchors : bool
-        Triangulate the motoring points (fuel 0), with the motoring curve
-        extended to the grid's first and last speed, as measured points.
-    fit_motoring : bool
-        Include the motoring points in the loose surface fit, so its
-        extension below the lowest firing torque heads to zero fuel at
-        motoring.
-    per_rev : bool
-        Triangulate fuel per revolution and multiply by speed at each node
-        (still exact at the points); fuel per revolution is close to linear
-        in torque and flat in speed, so linear triangles follow it better
-        than fuel flow, above all in the sparse gap between idle and the
-        lowest mapped speed.
+    engine : KitEngine
+        The kit's idle point, full-load throttle and fuels.
+    grid : GridSettings
+        The workflow's settings of the method (``EngineConfig.grid_params()``).
     file, wot_file : str
         File names for errors and events.
 
@@ -583,21 +601,22 @@ def build_engine_map(
     SAE 2015-01-1140, Benchmarking and Modeling of a Conventional Mid-Size Car
     Using ALPHA.
     """
-    gridding_function(gridding_method)  # an unknown name fails before any work
-    prepared = prepare_points(map_df, wot_df, idle_speed_rpm=idle_speed_rpm,
-                              idle_fuel_map_g_per_s=idle_fuel_map_g_per_s, idle_torque_Nm=idle_torque_Nm,
-                              full_load_throttle_pct=full_load_throttle_pct,
-                              throttle_tolerance_pct=throttle_tolerance_pct, n_neighbours=n_neighbours,
-                              wot_merge_tol_rpm=wot_merge_tol_rpm, file=file, wot_file=wot_file)
-    extent = grid_extent(prepared, idle_speed_rpm=idle_speed_rpm, speed_step_rpm=speed_step_rpm,
-                         torque_step_Nm=torque_step_Nm, idle_margin_frac=idle_margin_frac,
-                         speed_margin_frac=speed_margin_frac, torque_margin_frac=torque_margin_frac, file=file)
+    gridding_function(grid.gridding_method)  # an unknown name fails before any work
+    prepared = prepare_points(map_df, wot_df, idle_speed_rpm=engine.idle_speed_rpm,
+                              idle_fuel_map_g_per_s=engine.idle_fuel_map_g_per_s, idle_torque_Nm=grid.idle_torque_Nm,
+                              full_load_throttle_pct=engine.full_load_throttle_pct,
+                              throttle_tolerance_pct=grid.throttle_tolerance_pct, n_neighbours=grid.n_neighbours,
+                              wot_merge_tol_rpm=grid.wot_merge_tol_rpm, file=file, wot_file=wot_file)
+    extent = grid_extent(prepared, idle_speed_rpm=engine.idle_speed_rpm, speed_step_rpm=grid.speed_step_rpm,
+                         torque_step_Nm=grid.torque_step_Nm, idle_margin_frac=grid.idle_margin_frac,
+                         speed_margin_frac=grid.speed_margin_frac, torque_margin_frac=grid.torque_margin_frac,
+                         file=file)
     pts, degree_used, point_events, surfaces = scattered_points(
-        prepared, extent, fit_degree=fit_degree, edge_points_per_side=edge_points_per_side,
-        motoring_anchors=motoring_anchors, fit_motoring=fit_motoring, file=file)
-    fuel_map = grid_fuel(pts, extent, gridding_method=gridding_method, per_rev=per_rev, surfaces=surfaces)
-    ds = engine_dataset(fuel_map, extent, map_fuel_lhv_MJ_per_kg=map_fuel_lhv_MJ_per_kg,
-                        vehicle_fuel_lhv_MJ_per_kg=vehicle_fuel_lhv_MJ_per_kg)
+        prepared, extent, fit_degree=grid.fit_degree, edge_points_per_side=grid.edge_points_per_side,
+        motoring_anchors=grid.motoring_anchors, fit_motoring=grid.fit_motoring, file=file)
+    fuel_map = grid_fuel(pts, extent, gridding_method=grid.gridding_method, per_rev=grid.per_rev, surfaces=surfaces)
+    ds = engine_dataset(fuel_map, extent, map_fuel_lhv_MJ_per_kg=engine.map_fuel_lhv_MJ_per_kg,
+                        vehicle_fuel_lhv_MJ_per_kg=engine.vehicle_fuel_lhv_MJ_per_kg)
     events = prepared.events + extent.events + point_events
     return EngineMap(ds, events, pts, prepared.max_torque, degree_used)
 
@@ -734,7 +753,7 @@ def engine_attributes(
     }
 
 
-def kit_engine_map(kit, map_df: pd.DataFrame, wot_df: pd.DataFrame | None, *, inertia: dict, grid: dict,
+def kit_engine_map(kit, map_df: pd.DataFrame, wot_df: pd.DataFrame | None, *, inertia: dict, grid: GridSettings,
                    fuel_meter_ratio: float | None = None, **files):
     """``engine.nc`` of a kit as the ``engine_map`` rule makes it: the map, its key numbers and attributes.
 
@@ -746,8 +765,8 @@ def kit_engine_map(kit, map_df: pd.DataFrame, wot_df: pd.DataFrame | None, *, in
         ``engine_map`` and ``wot_dyno`` as read (or resampled, ``pipeline.uncertainty.resampling``).
     inertia : dict
         ``parts/inertia.json``'s ``inertia`` record (``engine_kgm2``, ``total_kgm2``) [kg m²].
-    grid : dict
-        The rule's gridding parameters (``config engine``).
+    grid : GridSettings
+        The rule's gridding settings (``config engine``).
     fuel_meter_ratio : float, optional
         Meter over bag fuel [-], when the idle fuel was read by the fuel meter.
     **files
@@ -768,10 +787,11 @@ def kit_engine_map(kit, map_df: pd.DataFrame, wot_df: pd.DataFrame | None, *, in
                                       fuel_lhv_MJ_per_kg=fuels[idle.fuel].lhv_MJ_per_kg.value,
                                       map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
                                       fuel_meter_ratio=fuel_meter_ratio)
-    r = build_engine_map(map_df, wot_df, idle_speed_rpm=eng.idle_speed_rpm.value, idle_fuel_map_g_per_s=idle_map,
-                         full_load_throttle_pct=eng.full_load_throttle_pct.value,
-                         map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
-                         vehicle_fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value, **files, **grid)
+    engine = KitEngine(idle_speed_rpm=eng.idle_speed_rpm.value, idle_fuel_map_g_per_s=idle_map,
+                       full_load_throttle_pct=eng.full_load_throttle_pct.value,
+                       map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value,
+                       vehicle_fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value)
+    r = build_engine_map(map_df, wot_df, engine, grid, **files)
     firing = map_df.loc[map_df["kind"].astype(str) != "motoring", "speed_rpm"]
     keys = key_numbers(r.dataset, fuel_lhv_MJ_per_kg=veh_fuel.lhv_MJ_per_kg.value,
                        map_fuel_lhv_MJ_per_kg=map_fuel.lhv_MJ_per_kg.value, max_torque=r.max_torque,
