@@ -9,6 +9,7 @@ back to one of them.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import subprocess
 from collections.abc import Mapping, Sequence
@@ -21,6 +22,7 @@ import pandas as pd
 import yaml
 
 from pipeline.kit.calibration import read_calibration
+from pipeline.workflow.config import ReportConfig
 from reporting import figures as F
 from reporting import traces as T
 from reporting import verdict as V
@@ -432,78 +434,135 @@ def run_figures(traces: Mapping[str, Path], measured_traces: Mapping[str, pd.Dat
         return drawn()
 
 
-def build_report(
-    *,
-    vehicle: str,
-    kit_name: str,
-    kit_description: str,
-    results_csv: Path,
-    audit_csv: Path,
-    performance_csv: Path | None,
-    traces: Mapping[str, Path],
-    measured_traces: Mapping[str, pd.DataFrame] | None,
-    figures: Mapping[str, Path],
-    provenance_records: Sequence[Path],
-    kit_provenance_yaml: Path | None,
-    engine_attrs: Mapping,
-    tc_attrs: Mapping,
-    vehicle_json: Mapping,
-    kit_check: Mapping,
-    sim_parameters: Mapping[str, Any] | None = None,
-    band_pct: float = F.BAND_PCT,
-    measured_csv: Path | None = None,
-    reference_csv: Path | None = None,
-    test_weight_lb: Mapping[str, float] | None = None,
-    workers: int = 1,
-    uncertainty_csv: Path | None = None,
-    weight_sensitivity_csv: Path | None = None,
-    validation_csv: Path | None = None,
-) -> str:
+@dataclasses.dataclass(frozen=True)
+class ReportInputs:
+    """The files the report is built from: the stages' outputs (``workflow/rules/report.smk``).
+
+    Attributes
+    ----------
+    results_csv, audit_csv : Path
+        ``reports/<v>/results.csv`` and ``audit.csv``.
+    performance_csv : Path or None
+        ``reports/<v>/performance.csv`` (skipped when absent).
+    traces : mapping of str to Path
+        Each run's trace (``reports/<v>/traces/<test weight>_<cycle>.nc``), by run.
+    figures : mapping of str to Path
+        The derived inputs' figures (``derived/<v>/figures/<name>.png``), by name.
+    provenance_records : sequence of Path
+        The derived files' ``.prov.json`` records (the audit trail).
+    kit_provenance_yaml : Path or None
+        The kit's ``provenance.yaml``.
+    measured_csv : Path or None
+        ``derived/<v>/test_results.csv``: each measured result with its role; ``None``: no
+        calibration declared, every measured phase is validation.
+    reference_csv : Path or None
+        ``derived/<v>/reference_models.csv``: other models' results.
+    uncertainty_csv : Path or None
+        ``reports/<v>/uncertainty.csv``: the model's 95 % interval per phase (error bars in the
+        verdict chart, a sentence where a measurement lies outside it) and each input's share of
+        the variance.
+    weight_sensitivity_csv : Path or None
+        ``reports/<v>/weight_sensitivity.csv``: each phase's change between test weights, measured
+        and simulated, with the model's mass and road-load parts (:func:`weight_section`).
+    validation_csv : Path or None
+        ``reports/<v>/validation.csv``: the V&V 20 table per phase (:func:`validation_section`).
+    """
+
+    results_csv: Path
+    audit_csv: Path
+    performance_csv: Path | None
+    traces: Mapping[str, Path]
+    figures: Mapping[str, Path]
+    provenance_records: Sequence[Path]
+    kit_provenance_yaml: Path | None
+    measured_csv: Path | None = None
+    reference_csv: Path | None = None
+    uncertainty_csv: Path | None = None
+    weight_sensitivity_csv: Path | None = None
+    validation_csv: Path | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class ReportVehicle:
+    """What the report says of the vehicle, already read from its kit and its derived files.
+
+    Attributes
+    ----------
+    name, kit_name, kit_description : str
+        The kit's vehicle name, its ``vehicle.yaml`` name and description.
+    measured_traces : mapping of str to DataFrame or None
+        The kit's measured runs, by the run they were the target of (drawn beside it).
+    engine_attrs, tc_attrs : mapping
+        The global attributes of ``engine.nc`` and ``torque_converter.nc``.
+    vehicle_json : mapping
+        ``derived/<v>/vehicle.json``.
+    kit_check : mapping
+        ``derived/<v>/kit_check.json`` (the kit's files, accepted bounds).
+    sim_parameters : mapping or None
+        The kit's ``simulation:`` values with their sources.
+    test_weight_lb : mapping of str to float or None
+        The equivalent test weight of each test weight [lb], shown beside its name.
+    """
+
+    name: str
+    kit_name: str
+    kit_description: str
+    measured_traces: Mapping[str, pd.DataFrame] | None
+    engine_attrs: Mapping
+    tc_attrs: Mapping
+    vehicle_json: Mapping
+    kit_check: Mapping
+    sim_parameters: Mapping[str, Any] | None = None
+    test_weight_lb: Mapping[str, float] | None = None
+
+
+def build_report(inputs: ReportInputs, vehicle: ReportVehicle, config: ReportConfig = ReportConfig(), *,
+                 workers: int = 1) -> str:
     """Render the report; returns the HTML text (see the module docstring).
 
-    ``measured_csv`` is ``derived/<v>/test_results.csv`` (each measured result with
-    its role; ``None``: no calibration declared, every measured phase is
-    validation), ``reference_csv`` is ``derived/<v>/reference_models.csv``
-    (optional) and ``test_weight_lb`` the equivalent test weight of each test
-    weight [lb], shown beside its name. ``workers`` processes draw the runs' figures
-    (:func:`drawing_figures`). ``uncertainty_csv`` is
-    ``reports/<v>/uncertainty.csv`` (optional): the model's 95 % interval per
-    phase (error bars in the verdict chart, a sentence where a measurement
-    lies outside it) and each input's share of the variance. ``weight_sensitivity_csv`` is
-    ``reports/<v>/weight_sensitivity.csv`` (optional): each phase's change between test weights,
-    measured and simulated, with the model's mass and road-load parts (:func:`weight_section`).
-    ``validation_csv`` is ``reports/<v>/validation.csv`` (optional): the V&V 20 table per phase
-    (:func:`validation_section`).
+    Parameters
+    ----------
+    inputs : ReportInputs
+        The files it is built from.
+    vehicle : ReportVehicle
+        What it says of the vehicle.
+    config : ReportConfig
+        The workflow's ``report`` block (``band_pct``: the verdict's band [%]).
+    workers : int
+        Processes that draw the runs' figures (:func:`drawing_figures`).
     """
-    with drawing_figures(traces, measured_traces, workers) as drawn:  # drawn while the rest is built
-        results = pd.read_csv(results_csv)
-        audit = pd.read_csv(audit_csv)
-        perf = pd.read_csv(performance_csv) if performance_csv and Path(performance_csv).is_file() else None
-        measured_roles = pd.read_csv(measured_csv, keep_default_na=False, na_values=[""]) if measured_csv else None
+    with drawing_figures(inputs.traces, vehicle.measured_traces, workers) as drawn:  # drawn while the rest is built
+        results = pd.read_csv(inputs.results_csv)
+        audit = pd.read_csv(inputs.audit_csv)
+        perf_csv = inputs.performance_csv
+        perf = pd.read_csv(perf_csv) if perf_csv and Path(perf_csv).is_file() else None
+        measured_roles = (pd.read_csv(inputs.measured_csv, keep_default_na=False, na_values=[""])
+                          if inputs.measured_csv else None)
         if measured_roles is not None and "fitted_parameters" in measured_roles:
             measured_roles["fitted_parameters"] = measured_roles["fitted_parameters"].fillna("").astype(str)
-        reference = pd.read_csv(reference_csv) if reference_csv else None
-        unc = pd.read_csv(uncertainty_csv) if uncertainty_csv else None
+        reference = pd.read_csv(inputs.reference_csv) if inputs.reference_csv else None
+        unc = pd.read_csv(inputs.uncertainty_csv) if inputs.uncertainty_csv else None
         table = V.with_intervals(V.verdict_table(results, measured_roles), unc)
         ref = V.reference_errors(table, reference)
         models = list(pd.unique(ref["model"])) if len(ref) else []
-        weights_lb = dict(test_weight_lb or {})
-        rows = verdict_rows(table, band_pct, ref, models, weights_lb)
+        weights_lb = dict(vehicle.test_weight_lb or {})
+        rows = verdict_rows(table, config.band_pct, ref, models, weights_lb)
         measured = [r for r in rows if r["status"]]
         within = sum(r["status"] == "within" for r in measured)
-        summary = V.role_summary(table, band_pct)
-        ref_summary = {m: V.role_summary(V.reference_table(table, ref, m), band_pct) for m in models}
+        summary = V.role_summary(table, config.band_pct)
+        ref_summary = {m: V.role_summary(V.reference_table(table, ref, m), config.band_pct) for m in models}
         ref_summary = {m: st for m, st in ref_summary.items() if st["calibration"]["n"] or st["validation"]["n"]}
-        fitted = read_calibration(kit_provenance_yaml)
+        fitted = read_calibration(inputs.kit_provenance_yaml)
         labels = V.label_values(table, ref)
         label_rows = [{"weight": _weight_name(r.test_weight, weights_lb), "source": r.source, "basis": r.basis,
                        "city": _fmt(r.city_mpg), "highway": _fmt(r.highway_mpg), "combined": _fmt(r.combined_mpg)}
                       for r in labels.itertuples()]
 
         uncertainty = uncertainty_section(unc, weights_lb) if unc is not None else None
-        vv = pd.read_csv(validation_csv, keep_default_na=False, na_values=[""]) if validation_csv else None
+        vv = (pd.read_csv(inputs.validation_csv, keep_default_na=False, na_values=[""])
+              if inputs.validation_csv else None)
         validation = validation_section(vv, weights_lb) if vv is not None else None
-        sens = pd.read_csv(weight_sensitivity_csv) if weight_sensitivity_csv else None
+        sens = pd.read_csv(inputs.weight_sensitivity_csv) if inputs.weight_sensitivity_csv else None
         between = weight_section(sens, reference, table, weights_lb)
 
         runs = drawn()
@@ -517,36 +576,38 @@ def build_report(
         if len(whole) and sink_cols:
             lab = [f"{r.test_weight} {r.cycle}" for r in whole.itertuples()]
             bar = F.png_data_uri(F.energy_bar(whole.assign(label=lab), sink_cols, source="engine_positive_work_J"))
-        kp = kit_provenance(kit_provenance_yaml)
+        kp = kit_provenance(inputs.kit_provenance_yaml)
         reconstructed = {f: {"status": (v or {}).get("status", "not stated"), **(v or {})}
                          for f, v in kp["files"].items() if (v or {}).get("status") not in ("measured", "published")}
         figs = []
-        for name, path in figures.items():
+        for name, path in inputs.figures.items():
             prov_path = Path(str(path) + ".prov.json")
             prov = _read_json(prov_path) if prov_path.is_file() else {}
             figs.append({"name": name, "title": FIGURE_TITLES.get(name, name.replace("_", " ")),
                          "uri": F.file_data_uri(path), "rule": prov.get("rule", ""),
                          "function": prov.get("function", ""), "path": Path(path).as_posix(),
-                         "numbers": key_numbers(name, engine_attrs, vehicle_json, tc_attrs)})
+                         "numbers": key_numbers(name, vehicle.engine_attrs, vehicle.vehicle_json, vehicle.tc_attrs)})
 
         env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
                                  undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
         html = env.get_template("report.html.j2").render(
-            vehicle=vehicle, kit_name=kit_name, kit_description=kit_description, version=_git_version(),
-            rows=rows, n_measured=len(measured), n_within=within, band_pct=band_pct, summary=summary,
+            vehicle=vehicle.name, kit_name=vehicle.kit_name, kit_description=vehicle.kit_description,
+            version=_git_version(),
+            rows=rows, n_measured=len(measured), n_within=within, band_pct=config.band_pct, summary=summary,
             ref_summary=ref_summary, models=models, fitted=fitted, label_rows=label_rows,
             roles=[("calibration", "Calibration targets: a parameter was fitted to these"),
                    ("validation", "Independent validation: nothing was fitted to these"),
                    ("prediction", "Predictions: not measured")],
-            error_chart=error_chart_uri(table, ref, band_pct, weights_lb), runs=runs,
+            error_chart=error_chart_uri(table, ref, config.band_pct, weights_lb), runs=runs,
             closure_min=float(np.min(closure)) if closure.size else None,
             closure_max=float(np.max(closure)) if closure.size else None,
             audit_cols=cols, audit_rows=arows, energy_bar=bar,
             perf=perf.to_dict("records") if perf is not None else [],
             perf_cols=list(perf.columns) if perf is not None else [],
-            figures=figs, provenance=provenance_entries(provenance_records), kit_prov=kp, reconstructed=reconstructed,
-            kit_files=kit_check.get("files", {}), sim_parameters=sim_parameters or {}, fmt=_fmt,
-            plausibility_accepted=kit_check.get("plausibility_accepted", []),
+            figures=figs, provenance=provenance_entries(inputs.provenance_records), kit_prov=kp,
+            reconstructed=reconstructed,
+            kit_files=vehicle.kit_check.get("files", {}), sim_parameters=vehicle.sim_parameters or {}, fmt=_fmt,
+            plausibility_accepted=vehicle.kit_check.get("plausibility_accepted", []),
             uncertainty=uncertainty, interval_notes=[r for r in rows if r["interval_note"]],
             between=between, pair=comparison_pair(runs), assets=T.page_assets(), validation=validation,
         )

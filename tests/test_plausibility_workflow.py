@@ -9,10 +9,9 @@ import math
 
 import pytest
 from test_plausibility import RPM_PER_RAD_S, add_yaml, rewrite
-from test_report import stage_outputs
+from test_report import render, stage_outputs
 from test_workflow import VEHICLE, hashes, project_copy, run
 
-from reporting.build import build_report
 
 pytestmark = pytest.mark.slow
 
@@ -74,7 +73,7 @@ def test_the_report_lists_accepted_bounds(tmp_path):
     args["kit_check"]["plausibility_accepted"] = [
         {"bound": "engine_map.peak_brake_efficiency", "reason": "a race engine, confirmed", "line": 87,
          "file": "raw/fev/testcar/engine_map.csv", "found": "0.48", "expected": "peak brake efficiency in [0.2, 0.45]"}]
-    html = build_report(**args)
+    html = render(args)
     assert 'id="plausibility"' in html and "a race engine, confirmed" in html and "line 87" in html
     del args["kit_check"]["plausibility_accepted"]
-    assert 'id="plausibility"' not in build_report(**args)
+    assert 'id="plausibility"' not in render(args)

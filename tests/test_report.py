@@ -3,6 +3,7 @@ self-contained, and checked in a real (headless Chromium) browser."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import shutil
@@ -18,7 +19,8 @@ import pytest
 import xarray as xr
 
 from pipeline.provenance import Event, write_png, write_provenance
-from reporting.build import build_report
+from pipeline.workflow.config import ReportConfig
+from reporting.build import ReportInputs, ReportVehicle, build_report
 
 from datapaths import missing_tool
 
@@ -64,7 +66,7 @@ def stage_outputs(tmp: Path) -> dict:
         "parameters:\n  - {name: peak_torque_Nm, value: 259, unit: Nm, origin: brief, source: BRIEF, reason: ''}\n"
         "calibration: []\n")
     return dict(
-        vehicle="testcar", kit_name="Test car", kit_description="synthetic",
+        name="testcar", kit_name="Test car", kit_description="synthetic",
         results_csv=tmp / "results.csv", audit_csv=tmp / "audit.csv", performance_csv=tmp / "performance.csv",
         traces={"heavy_udds": tmp / "traces" / "heavy_udds.nc"},
         measured_traces={"heavy_udds": pd.DataFrame({"time_s": t, "vehicle_speed_mph": v * 1.01,
@@ -77,9 +79,17 @@ def stage_outputs(tmp: Path) -> dict:
     )
 
 
+def render(fields: dict, workers: int = 1) -> str:
+    """``build_report`` on a flat dict of the records' fields (as :func:`stage_outputs` gives them)."""
+    names = {f.name for f in dataclasses.fields(ReportInputs)}
+    inputs = ReportInputs(**{k: v for k, v in fields.items() if k in names})
+    vehicle = ReportVehicle(**{k: v for k, v in fields.items() if k not in names})
+    return build_report(inputs, vehicle, ReportConfig(), workers=workers)
+
+
 @pytest.fixture
 def report_html(tmp_path):
-    return build_report(**stage_outputs(tmp_path)), tmp_path
+    return render(stage_outputs(tmp_path)), tmp_path
 
 
 def test_report_has_every_section_and_row(report_html):
@@ -106,8 +116,8 @@ def test_report_is_self_contained(report_html):
 def test_report_is_deterministic(tmp_path):
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
-    a = build_report(**stage_outputs(tmp_path / "a"))
-    b = build_report(**stage_outputs(tmp_path / "b"))
+    a = render(stage_outputs(tmp_path / "a"))
+    b = render(stage_outputs(tmp_path / "b"))
     # identical apart from the folder the inputs sat in
     assert a.replace(str(tmp_path / "a"), "X") == b.replace(str(tmp_path / "b"), "X")
 
@@ -122,8 +132,8 @@ def test_report_is_the_same_drawn_by_two_workers(tmp_path):
         path = tmp_path / "traces" / f"{key}.nc"
         ds.assign(speed_mps=ds["speed_mps"] * (1 - 0.1 * i)).assign_attrs(title=key).to_netcdf(path, engine="netcdf4")
         out["traces"][key] = path
-    one = build_report(**out, workers=1)
-    two = build_report(**out, workers=2)
+    one = render(out, workers=1)
+    two = render(out, workers=2)
     assert one.count("data:image/png;base64,") >= 6
     assert one == two
 
@@ -179,8 +189,8 @@ def test_report_separates_calibration_from_validation(tmp_path):
     (tmp_path / "provenance.yaml").write_text(
         "files: {}\ncalibration:\n  - {parameter: fuel_scale, value: 0.97, method: least squares on heavy udds 1,"
         " fitted_to: [{test_weight: heavy, cycle: udds, phase: 1}]}\n")
-    html = build_report(**kw, measured_csv=tmp_path / "measured.csv", reference_csv=tmp_path / "reference.csv",
-                        test_weight_lb={"heavy": 4000.0, "light": 3625.0})
+    html = render({**kw, "measured_csv": tmp_path / "measured.csv", "reference_csv": tmp_path / "reference.csv",
+                   "test_weight_lb": {"heavy": 4000.0, "light": 3625.0}})
     text = re.sub(r"<[^>]+>", "", html)
     assert "Calibration: 1 of 1 phases within ±3.0 %, RMS 0.39 %" in text
     assert "Validation, never fitted: 0 of 1 phases within ±3.0 %, RMS 5.58 %" in text
@@ -206,7 +216,7 @@ def test_report_shows_the_lab_column_names_and_extra_columns(tmp_path):
     kw["kit_check"] = {"files": {"engine_map": {
         "path": "raw/fev/testcar/engine_map.csv", "sha256": "ab" * 32,
         "columns": {"mapped": {"fuel_g_per_s": {"name": "FuelFlow", "unit": "kg/h"}}, "extra": ["lambda_ratio"]}}}}
-    html = build_report(**kw)
+    html = render(kw)
     assert "<code>fuel_g_per_s</code> ← lab column <code>FuelFlow</code> [kg/h]" in html
     assert "extra columns kept: <code>lambda_ratio</code>" in html
 
@@ -238,7 +248,7 @@ def test_report_drawn_from_a_process_with_threads_is_the_same(tmp_path, monkeypa
         path = tmp_path / "traces" / f"{key}.nc"
         ds.assign(speed_mps=ds["speed_mps"] * (1 - 0.1 * i)).assign_attrs(title=key).to_netcdf(path, engine="netcdf4")
         out["traces"][key] = path
-    one = build_report(**out, workers=1)
+    one = render(out, workers=1)
     started, real = [], subprocess.Popen
 
     def spy(args, *a, **k):
@@ -250,7 +260,7 @@ def test_report_drawn_from_a_process_with_threads_is_the_same(tmp_path, monkeypa
 
     monkeypatch.setattr(subprocess, "Popen", spy)
     monkeypatch.setattr(mpp.Pool, "__init__", no_pool)
-    two = _with_a_second_thread(lambda: build_report(**out, workers=2))
+    two = _with_a_second_thread(lambda: render(out, workers=2))
     assert [a for a in started if "reporting.runs_worker" in a] == [["-m", "reporting.runs_worker"]] * 2
     assert one == two
 
@@ -262,7 +272,7 @@ def test_a_failing_figure_worker_names_itself_and_its_error(tmp_path):
     bad.write_text("not a netCDF file\n")
     out["traces"]["light_udds"] = bad
     with pytest.raises(RuntimeError, match=r"(?s)reporting\.runs_worker.*light_udds\.nc"):
-        _with_a_second_thread(lambda: build_report(**out, workers=2))
+        _with_a_second_thread(lambda: render(out, workers=2))
 
 
 def test_report_without_the_validation_table_says_how_to_get_it(report_html):

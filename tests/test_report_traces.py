@@ -26,10 +26,9 @@ import pytest
 import xarray as xr
 
 from reporting import traces as T
-from reporting.build import build_report
 
 from datapaths import missing_tool
-from test_report import stage_outputs
+from test_report import render, stage_outputs
 
 ROOT = Path(__file__).resolve().parent.parent
 STATIC = ROOT / "reporting" / "static"
@@ -395,7 +394,7 @@ def test_study_page_overlays_a_variant_on_its_base(example_study_page):
 def synthetic_page(tmp_path):
     kw = stage_outputs(tmp_path)
     path = tmp_path / "report.html"
-    path.write_text(build_report(**kw), encoding="utf-8")
+    path.write_text(render(kw), encoding="utf-8")
     return path, kw
 
 

@@ -57,7 +57,7 @@ rule report:
     # the page is built; bytes do not depend on it
     threads: 2
     params:
-        band_pct=WORKFLOW_CONFIG.report.band_pct,
+        report=WORKFLOW_CONFIG.report.model_dump(),  # the validated block, as plain values
         figure_names=REPORT_FIGURES,
     log:
         "logs/{vehicle}/report.log",

@@ -9,7 +9,8 @@ from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_text
 from pipeline.kit.readers import read_trace
 from pipeline.derive.targets import kit_trace_targets
-from reporting.build import build_report
+from pipeline.workflow.config import ReportConfig
+from reporting.build import ReportInputs, ReportVehicle, build_report
 
 
 def main(smk):
@@ -41,20 +42,22 @@ def main(smk):
             return v
 
         sim_params = {k: {"value": value(k), "source": s} for k, s in sim.sources().items()}
-    html = build_report(
-        vehicle=kit.vehicle, kit_name=kit.config.name, kit_description=kit.config.description,
+    inputs = ReportInputs(
         results_csv=Path(smk.input.results), audit_csv=Path(smk.input.audit),
-        performance_csv=Path(smk.input.performance), traces=traces, measured_traces=measured,
+        performance_csv=Path(smk.input.performance), traces=traces,
         figures={n: Path(p) for n, p in zip(smk.params.figure_names, smk.input.figures)},
         provenance_records=[Path(p) for p in smk.input.provenance],
         kit_provenance_yaml=Path(smk.input.kit_provenance[0]) if smk.input.kit_provenance else None,
-        engine_attrs=engine_attrs, tc_attrs=tc_attrs, vehicle_json=vehicle_json, kit_check=kit_check,
-        sim_parameters=sim_params, band_pct=smk.params.band_pct,
         measured_csv=Path(smk.input.measured), reference_csv=Path(smk.input.reference_models),
-        test_weight_lb={name: float(tw.etw_lb.value) for name, tw in kit.config.test_weights.items()},
-        workers=smk.threads,
         uncertainty_csv=Path(smk.input.uncertainty[0]) if smk.input.uncertainty else None,
         weight_sensitivity_csv=Path(smk.input.weight_sensitivity),
         validation_csv=Path(smk.input.validation[0]) if smk.input.validation else None,
     )
+    vehicle = ReportVehicle(
+        name=kit.vehicle, kit_name=kit.config.name, kit_description=kit.config.description,
+        measured_traces=measured, engine_attrs=engine_attrs, tc_attrs=tc_attrs, vehicle_json=vehicle_json,
+        kit_check=kit_check, sim_parameters=sim_params,
+        test_weight_lb={name: float(tw.etw_lb.value) for name, tw in kit.config.test_weights.items()},
+    )
+    html = build_report(inputs, vehicle, ReportConfig(**smk.params.report), workers=smk.threads)
     write_text(smk.output.html, html)
