@@ -11,7 +11,7 @@ cycles_mirror: null
 # Engine inputs (docs/engine.md), e.g. speed_step_rpm: 50.0, gridding_method: delaunay_linear (the study's)
 engine: {}
 
-# Driveline and vehicle inputs (docs/driveline.md), e.g. oil_temp_C: 93.0
+# Driveline and vehicle inputs (docs/driveline.md), e.g. line_pressure_breakpoints: 10
 driveline: {}
 
 # Simulator workflow settings (model parameters are the kit's simulation: block, docs/simulator.md)

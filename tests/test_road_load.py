@@ -20,13 +20,14 @@ from pipeline.derive.road_load import (
 )
 from pipeline.units import LB_TO_KG, MPH_TO_MPS
 from pipeline.workflow.config import DEFAULTS
+from simulate.params import SimulationParameters
 
 ROOT = Path(__file__).resolve().parent.parent
 RATIOS = [3.5, 2.0, 1.3, 1.0, 0.8]
 FD = 3.2
 R = 0.31
 TARGET = (150.0, 2.0, 0.42)
-MASS_FACTOR = DEFAULTS.driveline.coast_mass_factor  # the workflow's default (the study's 1.015)
+MASS_FACTOR = SimulationParameters().dynamic_mass_factor  # the kit's default (the study's 1.015)
 DA, DB = 2.5, 0.75  # the offsets the synthetic coastdown hides
 
 
@@ -151,7 +152,7 @@ def test_malibu_offsets_brief():
     em, _ = read(kit, "engine_map")
     mot = em.loc[em["kind"] == "motoring"].sort_values("speed_rpm")
     force, _ = coast_spin_force(ds, lp, tr.gear_ratios.value, tr.final_drive_ratio.value, r,
-                                oil_temp_C=DEFAULTS.driveline.oil_temp_C,
+                                oil_temp_C=SimulationParameters().oil_temp_C,
                                 engine_torque_Nm=lambda n: np.interp(n, mot["speed_rpm"], mot["torque_Nm"]))
     coast, _ = read(kit, "coastdown_drive")
     weights = {n: (w.etw_lb.value, w.road_load_SI()) for n, w in kit.config.test_weights.items()}

@@ -114,3 +114,33 @@ def test_both_example_kits_declare_the_studys_converter_constants():
                            ("coupling_k_multiple", 7.5)):
             q = getattr(tc, key)
             assert q.value == value and not q.source.startswith("default:"), (vehicle, key)
+
+
+@pytest.mark.parametrize("key, kit_key", [("oil_temp_C", "simulation.oil_temp_C"),
+                                          ("coast_mass_factor", "simulation.dynamic_mass_factor")])
+def test_a_knob_that_moved_to_the_kit_is_refused_naming_its_home(key, kit_key):
+    """Each physical knob has one home: the oil temperature and the coast's mass factor are the kit's
+    ``simulation:`` values (the simulator's), so a config that still sets one stops, saying where it lives."""
+    with pytest.raises(ValueError) as err:
+        workflow_config({"driveline": {key: 93.0}})
+    msg = str(err.value)
+    assert "config/config.yaml" in msg and f"driveline.{key}" in msg and kit_key in msg and "vehicle.yaml" in msg
+
+
+def test_no_workflow_setting_shares_a_name_with_a_simulation_parameter():
+    """No knob has two homes: no field of the engine or driveline block is also a field of the kit's
+    ``simulation:`` block (simulate.params.SimulationParameters), at any depth."""
+    from simulate.params import SimulationParameters
+
+    def names(model):
+        out = set()
+        for name, info in model.model_fields.items():
+            out.add(name)
+            if isinstance(info.annotation, type) and hasattr(info.annotation, "model_fields"):
+                out |= names(info.annotation)
+        return out
+
+    simulation = names(SimulationParameters)
+    assert "oil_temp_C" in simulation and "dynamic_mass_factor" in simulation  # the walk sees them
+    for block in (DEFAULTS.engine, DEFAULTS.driveline):
+        assert not set(type(block).model_fields) & simulation, type(block).__name__

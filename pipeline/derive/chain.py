@@ -194,7 +194,9 @@ def road_load_piece(kit, coastdown: pd.DataFrame, transmission: xr.Dataset, line
     engine_nc : path
         ``engine.nc`` (its motoring torque drives the coast unless a torque is set).
     settings : mapping
-        ``oil_temp_C`` [°C], ``coast_engine_torque_Nm`` (``None``: the motoring curve), ``mass_factor``.
+        ``coast_engine_torque_Nm`` (``None``: the motoring curve). The oil temperature and the dynamic mass
+        factor are the kit's ``simulation:`` values (``oil_temp_C``, ``dynamic_mass_factor``), the simulator's
+        own, so the coastdown is fitted with the drag and mass the simulator will run.
     file : str
         The raw file, for messages and events.
 
@@ -204,12 +206,11 @@ def road_load_piece(kit, coastdown: pd.DataFrame, transmission: xr.Dataset, line
         As :func:`pipeline.derive.road_load.road_load_part`, with the coast spin force and the line pressures
         at the speed nodes of :func:`pipeline.derive.road_load.coast_spin_force`.
     """
-    tr = kit.config.transmission
+    tr, sim = kit.config.transmission, kit.config.simulation
     coast_torque = coast_engine_torque(engine_nc, settings["coast_engine_torque_Nm"])
     force, pressures = coast_spin_force(transmission, line_pressure, tr.gear_ratios.value, tr.final_drive_ratio.value,
-                                        rolling_radius_m, oil_temp_C=settings["oil_temp_C"],
-                                        engine_torque_Nm=coast_torque)
+                                        rolling_radius_m, oil_temp_C=sim.oil_temp_C, engine_torque_Nm=coast_torque)
     weights = {n: (w.etw_lb.value, w.road_load_SI()) for n, w in kit.config.test_weights.items()}
-    part, fits, events = road_load_part(coastdown, weights, force, mass_factor=settings["mass_factor"],
+    part, fits, events = road_load_part(coastdown, weights, force, mass_factor=sim.dynamic_mass_factor,
                                         **({"file": file} if file else {}))
     return part, fits, events, force, pressures

@@ -590,8 +590,8 @@ def derivation_context(workflow_config, kit, parts: Sequence[str] | None = None)
     return {
         "grid": eng.grid_params(), "end_speed_rpm": eng.spindown_end_speed_rpm,
         "transmission": drv.transmission_params(), "converter": drv.converter_params(),
-        "line_pressure_breakpoints": drv.line_pressure_breakpoints, "oil_temp_C": drv.oil_temp_C,
-        "mass_factor": drv.coast_mass_factor, "coast_engine_torque_Nm": drv.coast_engine_torque_Nm,
+        "line_pressure_breakpoints": drv.line_pressure_breakpoints,
+        "coast_engine_torque_Nm": drv.coast_engine_torque_Nm,
         "n_gears": kit.config.transmission.n_gears, "rolling_radius_factor": drv.rolling_radius_factor,
         "parts": list(parts or workflow_config.vehicle_json_parts
                       or ["inertia", "fuel_meter", "rolling_radius", "line_pressure", "road_load", "shift_table",

@@ -14,9 +14,10 @@ rolling-radius assumptions) live in the kit's ``vehicle.yaml``, not here
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 Fraction = Annotated[float, Field(ge=0, lt=1)]
@@ -79,6 +80,16 @@ class EngineConfig(_Block):
                            "throttle_tolerance_pct", "idle_torque_Nm", "wot_merge_tol_rpm", "gridding_method")
 
 
+#: physical knobs that had a second home here: each now lives once, in the kit's ``simulation:`` block
+#: (``simulate.params.SimulationParameters``), read by the simulator and by the road-load derivation alike
+MOVED_TO_THE_KIT = {
+    "oil_temp_C": "the kit's vehicle.yaml simulation.oil_temp_C (simulate.params.SimulationParameters, "
+                  "default 93.0 C), which the road-load derivation and the transmission figures read too",
+    "coast_mass_factor": "the kit's vehicle.yaml simulation.dynamic_mass_factor (simulate.params."
+                         "SimulationParameters, default 1.015), the same factor for the coastdown and the simulator",
+}
+
+
 class DrivelineConfig(_Block):
     """Driveline and vehicle inputs (``docs/driveline.md``)."""
 
@@ -106,12 +117,17 @@ class DrivelineConfig(_Block):
         0.5, description="Gear efficiencies are held at or above this floor where extrapolated [-].")
     trans_spin_speed_degree: Annotated[int, Field(ge=1)] = Field(
         2, description="Polynomial degree in speed of the spin-loss fit [-].")
-    oil_temp_C: float = Field(93.0, description="Warm oil temperature of the coastdown model and figures [C].")
-    coast_mass_factor: Annotated[float, Field(ge=1)] = Field(
-        1.015, description="Effective coastdown mass = test weight x this factor [-].")
     coast_engine_torque_Nm: float | None = Field(
         None, description="Engine torque during the coastdown [Nm]; None: the motoring torque from engine.nc.")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _moved_to_the_kit(cls, data):
+        moved = [key for key in MOVED_TO_THE_KIT if isinstance(data, Mapping) and key in data]
+        if moved:
+            raise ValueError("; ".join(f"driveline.{key} is no workflow setting: it is {MOVED_TO_THE_KIT[key]}"
+                                       for key in moved))
+        return data
 
     def transmission_params(self) -> dict:
         """The workflow's arguments of :func:`pipeline.derive.transmission.transmission_tables`."""

@@ -92,6 +92,19 @@ def kit_files_present(wildcards):
     return [str(p) for p in paths if p.is_file()]
 
 
+def kit_simulation(*names):
+    """A ``params:`` function: the named values of the kit's ``simulation:`` block (validated, defaults filled).
+
+    The block is the one home of these knobs (``simulate.params.SimulationParameters``); a rule that
+    reads them from the kit lists them here, so changing one (or its default) reruns the rule.
+    """
+    def values(wildcards):
+        sim = load_kit(wildcards.vehicle).config.simulation
+        return {name: getattr(sim, name) for name in names}
+
+    return values
+
+
 def code(*paths):
     """Source files a rule runs, as an input, so editing them reruns the rule."""
     return list(paths) + CORE_CODE

@@ -128,7 +128,7 @@ rule driveline_transmission:
         fig_spin_prov="derived/{vehicle}/figures/trans_spin_loss.png.prov.json",
     params:
         tables=DRIVELINE.transmission_params(),
-        figure_oil_temp_C=DRIVELINE.oil_temp_C,
+        simulation=kit_simulation("oil_temp_C"),  # the figures' temperature, read from the kit by the script
     log:
         "logs/{vehicle}/driveline_transmission.log",
     run:
@@ -153,9 +153,9 @@ rule driveline_road_load:
         figure="derived/{vehicle}/figures/coastdown.png",
         figure_prov="derived/{vehicle}/figures/coastdown.png.prov.json",
     params:
-        mass_factor=DRIVELINE.coast_mass_factor,
-        oil_temp_C=DRIVELINE.oil_temp_C,
         coast_engine_torque_Nm=DRIVELINE.coast_engine_torque_Nm,
+        # the drag's oil temperature and the coast's mass factor: the kit's, read by pipeline.derive.chain
+        simulation=kit_simulation("oil_temp_C", "dynamic_mass_factor"),
     log:
         "logs/{vehicle}/driveline_road_load.log",
     run:

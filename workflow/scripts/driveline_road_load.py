@@ -20,9 +20,10 @@ def main(sm):
         trans = f.load()
     line_pressure = json.loads(open(sm.input.line_pressure, encoding="utf-8").read())["line_pressure"]
     r = json.loads(open(sm.input.rolling_radius, encoding="utf-8").read())["rolling_radius_m"]
-    oil = sm.params.oil_temp_C
+    sim = kit.config.simulation  # oil temperature and mass factor: the kit's, as the simulator runs them
+    oil = sim.oil_temp_C
     t_coast = sm.params.coast_engine_torque_Nm
-    settings = {"oil_temp_C": oil, "coast_engine_torque_Nm": t_coast, "mass_factor": sm.params.mass_factor}
+    settings = {"coast_engine_torque_Nm": t_coast}
     part, fits, events, force, pressures = chain.road_load_piece(kit, coast, trans, line_pressure, r,
                                                                  sm.input.engine, settings, meta["file"])
     events += plausibility.check_road_load(kit, part["road_load"], meta["file"])
@@ -34,11 +35,13 @@ def main(sm):
               "line_pressure": sm.input.line_pressure, "rolling_radius": sm.input.rolling_radius}
     if t_coast is None:
         inputs["engine"] = sm.input.engine
-    params = {"mass_factor": sm.params.mass_factor, "oil_temp_C": oil,
+    params = {"dynamic_mass_factor": sim.dynamic_mass_factor, "oil_temp_C": oil,
               "coast_engine_torque_Nm": "engine.nc motoring_torque_Nm(input speed)" if t_coast is None else t_coast,
               "coast_line_pressure_bar_at_speed_nodes": pressures, "speed_nodes_rpm": trans["input_speed_rpm"].values,
               "rolling_radius_m": r, "fits": fits}
+    sim_sources = sim.sources()
     sources = {f"test_weights.{n}.etw_lb": w.etw_lb.source for n, w in kit.config.test_weights.items()}
+    sources.update({f"simulation.{k}": sim_sources[k] for k in ("oil_temp_C", "dynamic_mass_factor")})
     write_provenance(sm.output.part, rule=sm.rule, function="pipeline.derive.road_load.road_load_part", inputs=inputs,
                      params=params, events=events, sources=sources)
 

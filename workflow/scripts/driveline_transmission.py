@@ -33,7 +33,7 @@ def main(sm):
                      inputs=inputs, params=all_params, events=events, sources=sources)
 
     temps = ds.oil_temp_C.to_numpy()
-    th = float(temps[np.argmin(np.abs(temps - sm.params.figure_oil_temp_C))])
+    th = float(temps[np.argmin(np.abs(temps - kit.config.simulation.oil_temp_C))])  # the tested one nearest
     fig = figures.gear_efficiency_figure(ds, points, th, kit.config.name)
     write_png(sm.output.fig_eff, fig)
     write_provenance(sm.output.fig_eff, rule=sm.rule, function="pipeline.derive.figures.gear_efficiency_figure",
