@@ -26,16 +26,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pipeline.kit import labtext, plausibility
-
 from pipeline import units
-from pipeline.kit.calibration import check_declaration
 from pipeline.errors import KitError
-from pipeline.kit.schema import OPTIONAL_FILES, FileSource, Kit, parse_provenance_yaml
-from pipeline.provenance import note_kit_columns, sha256_file
-
+from pipeline.kit import labtext, plausibility
+from pipeline.kit.calibration import check_declaration
 from pipeline.kit.kinds import (  # noqa: F401  (the contract of each file kind, re-exported for its readers)
     KINDS, LOG_TIME, NA_STRINGS, SPECS, STEADY_ROLES, Col, Spec, _check_cycle, _first)
+from pipeline.kit.schema import OPTIONAL_FILES, FileSource, Kit, parse_provenance_yaml
+from pipeline.provenance import note_kit_columns, sha256_file
 
 
 # ---------------------------------------------------------------------------

@@ -3,11 +3,10 @@
 import logging
 
 from pipeline.derive import chain
-
 from pipeline.kit import plausibility
+from pipeline.kit.readers import read
 from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_json, write_provenance
-from pipeline.kit.readers import read
 
 
 def main(sm):

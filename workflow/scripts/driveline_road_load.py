@@ -6,11 +6,10 @@ import logging
 import xarray as xr
 
 from pipeline.derive import chain, figures
-
 from pipeline.kit import plausibility
+from pipeline.kit.readers import read
 from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_json, write_png, write_provenance
-from pipeline.kit.readers import read
 
 
 def main(sm):

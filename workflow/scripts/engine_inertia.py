@@ -5,11 +5,10 @@ import logging
 import numpy as np
 
 from pipeline.derive import chain, figures, inertia
-
 from pipeline.kit import plausibility
+from pipeline.kit.readers import read
 from pipeline.kit.schema import load_kit
 from pipeline.provenance import Event, write_json, write_png, write_provenance
-from pipeline.kit.readers import read
 
 log = logging.getLogger("engine_inertia")
 

@@ -4,11 +4,10 @@ import json
 import logging
 
 from pipeline.derive import chain
-
 from pipeline.kit import plausibility
+from pipeline.kit.readers import read
 from pipeline.kit.schema import load_kit
 from pipeline.provenance import write_netcdf, write_provenance
-from pipeline.kit.readers import read
 
 log = logging.getLogger("engine_map")
 
