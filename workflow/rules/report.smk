@@ -49,6 +49,7 @@ rule report:
         code=code("reporting/build.py", "reporting/figures.py", "reporting/verdict.py", "reporting/runs_worker.py",
                   "reporting/traces.py", "reporting/static/traces.js", "reporting/static/uPlot.iife.min.js",
                   "reporting/static/uPlot.min.css", "reporting/templates/report.html.j2", "reporting/templates/traces.html.j2", "pipeline/kit/calibration.py", "pipeline/derive/targets.py",
+                  "pipeline/workflow/config.py",  # ReportConfig, the block build_report takes
                   "simulate/columns.py",
                   "workflow/scripts/report.py"),
     output:
