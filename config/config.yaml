@@ -1,5 +1,5 @@
 # Workflow settings. Every key, its unit, meaning and default lives in ONE place, the validated model
-# pipeline/workflow_config.py (docs/engine.md and docs/driveline.md list them); write a key here only to
+# pipeline/workflow/config.py (docs/engine.md and docs/driveline.md list them); write a key here only to
 # change it. A misspelt key or a wrong value stops the workflow before any job runs.
 # Each block reaches its rules through params:, so a change reruns what depends on it.
 # Car-specific constants belong in the kit's vehicle.yaml (docs/kit.md), not here.
@@ -11,7 +11,7 @@ cycles_mirror: null
 # Engine inputs (docs/engine.md), e.g. speed_step_rpm: 50.0, gridding_method: delaunay_linear (the study's)
 engine: {}
 
-# Driveline and vehicle inputs (docs/driveline.md), e.g. oil_temp_C: 93.0
+# Driveline and vehicle inputs (docs/driveline.md), e.g. line_pressure_breakpoints: 10
 driveline: {}
 
 # Simulator workflow settings (model parameters are the kit's simulation: block, docs/simulator.md)

@@ -48,7 +48,8 @@ rule report:
                               else []),
         code=code("reporting/build.py", "reporting/figures.py", "reporting/verdict.py", "reporting/runs_worker.py",
                   "reporting/traces.py", "reporting/static/traces.js", "reporting/static/uPlot.iife.min.js",
-                  "reporting/static/uPlot.min.css", "reporting/templates/report.html.j2", "reporting/templates/traces.html.j2", "pipeline/calibration.py", "pipeline/targets.py",
+                  "reporting/static/uPlot.min.css", "reporting/templates/report.html.j2", "reporting/templates/traces.html.j2", "pipeline/kit/calibration.py", "pipeline/derive/targets.py",
+                  "pipeline/workflow/config.py",  # ReportConfig, the block build_report takes
                   "simulate/columns.py",
                   "workflow/scripts/report.py"),
     output:
@@ -57,7 +58,7 @@ rule report:
     # the page is built; bytes do not depend on it
     threads: 2
     params:
-        band_pct=WORKFLOW_CONFIG.report.band_pct,
+        report=WORKFLOW_CONFIG.report.model_dump(),  # the validated block, as plain values
         figure_names=REPORT_FIGURES,
     log:
         "logs/{vehicle}/report.log",

@@ -14,9 +14,10 @@ rolling-radius assumptions) live in the kit's ``vehicle.yaml``, not here
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 Fraction = Annotated[float, Field(ge=0, lt=1)]
@@ -58,24 +59,35 @@ class EngineConfig(_Block):
         25.0, description="Chassis-dyno full-pedal points closer than this in speed are merged [rpm].")
     gridding_method: str = Field(
         "willans_residual", description="How scattered fuel is gridded: a name of "
-                                       "pipeline.engine_map.GRIDDING_METHODS.")
+                                       "pipeline.derive.engine_map.gridding.GRIDDING_METHODS.")
     spindown_end_speed_rpm: PositiveFloat = Field(
         500.0, description="The spin-down inertia fit matches the trace down to this speed [rpm].")
 
     @field_validator("gridding_method")
     @classmethod
     def _known_method(cls, name: str) -> str:
-        from pipeline.engine_map import GRIDDING_METHODS
+        from pipeline.derive.engine_map.gridding import GRIDDING_METHODS
 
         if name not in GRIDDING_METHODS:
             raise ValueError(f"expected one of {sorted(GRIDDING_METHODS)}, found {name!r}")
         return name
 
     def grid_params(self) -> dict:
-        """The fields :func:`pipeline.engine_map.build_engine_map` takes."""
+        """The fields of :class:`pipeline.derive.engine_map.build.GridSettings`, the settings
+        :func:`~pipeline.derive.engine_map.build.build_engine_map` takes, as a plain dict (a rule's ``params:``)."""
         return self.subset("speed_step_rpm", "torque_step_Nm", "idle_margin_frac", "speed_margin_frac",
                            "torque_margin_frac", "fit_degree", "edge_points_per_side", "n_neighbours",
                            "throttle_tolerance_pct", "idle_torque_Nm", "wot_merge_tol_rpm", "gridding_method")
+
+
+#: physical knobs that had a second home here: each now lives once, in the kit's ``simulation:`` block
+#: (``simulate.params.SimulationParameters``), read by the simulator and by the road-load derivation alike
+MOVED_TO_THE_KIT = {
+    "oil_temp_C": "the kit's vehicle.yaml simulation.oil_temp_C (simulate.params.SimulationParameters, "
+                  "default 93.0 C), which the road-load derivation and the transmission figures read too",
+    "coast_mass_factor": "the kit's vehicle.yaml simulation.dynamic_mass_factor (simulate.params."
+                         "SimulationParameters, default 1.015), the same factor for the coastdown and the simulator",
+}
 
 
 class DrivelineConfig(_Block):
@@ -105,21 +117,26 @@ class DrivelineConfig(_Block):
         0.5, description="Gear efficiencies are held at or above this floor where extrapolated [-].")
     trans_spin_speed_degree: Annotated[int, Field(ge=1)] = Field(
         2, description="Polynomial degree in speed of the spin-loss fit [-].")
-    oil_temp_C: float = Field(93.0, description="Warm oil temperature of the coastdown model and figures [C].")
-    coast_mass_factor: Annotated[float, Field(ge=1)] = Field(
-        1.015, description="Effective coastdown mass = test weight x this factor [-].")
     coast_engine_torque_Nm: float | None = Field(
         None, description="Engine torque during the coastdown [Nm]; None: the motoring torque from engine.nc.")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _moved_to_the_kit(cls, data):
+        moved = [key for key in MOVED_TO_THE_KIT if isinstance(data, Mapping) and key in data]
+        if moved:
+            raise ValueError("; ".join(f"driveline.{key} is no workflow setting: it is {MOVED_TO_THE_KIT[key]}"
+                                       for key in moved))
+        return data
 
     def transmission_params(self) -> dict:
-        """The workflow's arguments of :func:`pipeline.transmission.transmission_tables`."""
+        """The workflow's arguments of :func:`pipeline.derive.transmission.transmission_tables`."""
         d = self.subset("trans_speed_max_rpm", "trans_speed_step_rpm", "trans_torque_max_Nm", "trans_torque_step_Nm",
                         "trans_pressure_step_bar", "trans_efficiency_floor", "trans_spin_speed_degree")
         return {k.removeprefix("trans_"): v for k, v in d.items()}
 
     def converter_params(self) -> dict:
-        """The workflow's arguments of :func:`pipeline.torque_converter.converter_table`."""
+        """The workflow's arguments of :func:`pipeline.derive.torque_converter.converter_table`."""
         d = self.subset("tc_speed_ratio_step", "tc_extrapolation_span", "tc_capacity_degree",
                         "tc_torque_ratio_degree", "tc_min_torque_fraction")
         return {"speed_ratio_step": d["tc_speed_ratio_step"], "fit_span": d["tc_extrapolation_span"],
@@ -141,7 +158,7 @@ class ReportConfig(_Block):
 
 
 class UncertaintyConfig(_Block):
-    """Propagation of the raw data's scatter (``docs/uncertainty.md``, ``pipeline/uncertainty.py``)."""
+    """Propagation of the raw data's scatter (``docs/uncertainty.md``, ``pipeline/uncertainty/resampling.py``)."""
 
     replicates: Annotated[int, Field(ge=2)] = Field(
         200, description="Replicates of the joint set (every input resampled): the 95 % interval [-].")
@@ -157,7 +174,7 @@ class UncertaintyConfig(_Block):
 
 
 class ValidationConfig(_Block):
-    """The V&V 20 comparison per phase (``docs/validation.md``, ``pipeline/validation.py``)."""
+    """The V&V 20 comparison per phase (``docs/validation.md``, ``pipeline/uncertainty/validation.py``)."""
 
     in_report: bool = Field(
         False, description="The report shows the V&V 20 table (runs the validation jobs, and with u_input the "
