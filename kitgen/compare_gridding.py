@@ -273,6 +273,42 @@ def trace_map_error_by_region_pct(runs, ds, truth_ds, lowest_speed_rpm: float, l
             **{f"{k}_error_pct": 100.0 * v / total for k, v in diff.items()}}
 
 
+#: perturbations of the true engine's torque curves far below any stand's resolution (variable, offset [Nm]):
+#: a phase whose mpg moves by more than :data:`KNIFE_EDGE_PCT` under one of them sits on a decision (a shift
+#: or lockup choice that flips with any change of input), so its error against the truth says nothing of a map
+TRUTH_NUDGES = (("max_torque_Nm", 0.1), ("max_torque_Nm", -0.1), ("motoring_torque_Nm", 0.05),
+                ("motoring_torque_Nm", -0.05))
+KNIFE_EDGE_PCT = 0.05
+
+
+def truth_jitter_pct(project: Path, mpg_truth: pd.Series) -> pd.Series:
+    """Per (cycle, phase): the largest mpg change of the true inputs under :data:`TRUTH_NUDGES` [%].
+
+    Each nudge is the truth's ``engine.nc`` with one curve moved by a constant (0.1 Nm of max torque,
+    0.05 Nm of motoring torque: a thousandth of the torques, below what a stand resolves), simulated as
+    the truth is. A phase that jumps under such a nudge has no stable truth to score a map against.
+    """
+    import xarray as xr
+
+    from pipeline.provenance import write_netcdf
+
+    with xr.open_dataset(project / "truth" / "engine.nc", engine="netcdf4") as f:
+        truth_engine = f.load()
+    worst = pd.Series(0.0, index=mpg_truth.index)
+    for i, (var, offset_Nm) in enumerate(TRUTH_NUDGES):
+        folder = project / "inputs" / "truth_nudge" / str(i)
+        folder.mkdir(parents=True)
+        for f in INPUTS:
+            shutil.copy2(project / "truth" / f, folder / f)
+        ds = truth_engine.copy(deep=True)
+        ds[var] = ds[var] + offset_Nm
+        (folder / "engine.nc").unlink()
+        write_netcdf(folder / "engine.nc", ds)
+        moved = (100.0 * (simulate_phases(project, folder) / mpg_truth - 1.0)).abs()
+        worst = np.maximum(worst, moved.reindex(mpg_truth.index))
+    return worst
+
+
 def compare_kit(name: str, methods: list[str], cycles_mirror: str | None, work: Path
                 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """One kit: map errors per method, and mpg per phase per method (engine swapped; all derived)."""
@@ -289,6 +325,7 @@ def compare_kit(name: str, methods: list[str], cycles_mirror: str | None, work: 
     mpg_truth, truth_runs = simulate_phases(project, project / "truth", runs=True)
     with xr.open_dataset(project / "truth" / "engine.nc", engine="netcdf4") as f:
         truth_engine = f.load()
+    jitter = truth_jitter_pct(project, mpg_truth)
     maps, rows = [], []
     for m in methods:
         try:
@@ -316,6 +353,7 @@ def compare_kit(name: str, methods: list[str], cycles_mirror: str | None, work: 
         mpg = {label: simulate_phases(project, folder) for label, folder in folders.items()}
         for (cycle, phase), truth in mpg_truth.items():
             rows.append({"kit": name, "method": m, "cycle": cycle, "phase": phase, "mpg_truth": truth,
+                         "truth_jitter_pct": float(jitter[(cycle, phase)]),
                          "trace_fuel_error_pct": float(along[(cycle, phase)]),
                          "swap_error_pct": 100.0 * (mpg["swap"][(cycle, phase)] / truth - 1.0),
                          "derived_error_pct": 100.0 * (mpg["derived"][(cycle, phase)] / truth - 1.0)})
@@ -336,6 +374,12 @@ def summary(maps: pd.DataFrame, mpg: pd.DataFrame) -> pd.DataFrame:
             e = g[col].to_numpy(float)
             row.update({f"{label}_mean_pct": float(e.mean()), f"{label}_worst_pct": float(e[np.argmax(np.abs(e))]),
                         f"{label}_split": f"{int((e > 0).sum())}+/{int((e < 0).sum())}-"})
+        if "truth_jitter_pct" in g:
+            # the same, over the phases whose truth is stable (no decision flips under TRUTH_NUDGES)
+            steady = g["truth_jitter_pct"].to_numpy(float) <= KNIFE_EDGE_PCT
+            e = g.loc[steady, "swap_error_pct"].to_numpy(float)
+            row.update({"knife_edge_phases": int((~steady).sum()), "steady_swap_mean_pct": float(e.mean()),
+                        "steady_swap_worst_pct": float(e[np.argmax(np.abs(e))])})
         out[m] = row
     return pd.DataFrame(out).T
 
@@ -385,6 +429,10 @@ def main(argv: list[str] | None = None) -> int:
           "[% of all true fuel]\n")
     print(markdown(maps.groupby("method", sort=False)[cols].mean(), "method (mean over kits)"))
     print(markdown(maps.set_index(["kit", "method"])[[c for c in maps.columns if c.endswith("_share_pct")] + cols]))
+    edge = mpg.loc[mpg["truth_jitter_pct"] > KNIFE_EDGE_PCT].drop_duplicates(["kit", "cycle", "phase"])
+    print(f"\nphases on a decision: the true inputs' mpg moves by more than {KNIFE_EDGE_PCT} % when a torque curve "
+          "of the true engine is nudged (TRUTH_NUDGES) [%]\n")
+    print(markdown(edge.set_index(["kit", "cycle", "phase"])[["truth_jitter_pct"]]) if len(edge) else "none")
     print("\nfuel along the true inputs' operating points, map against true map [%]\n")
     print(markdown(mpg.pivot_table(index=["kit", "cycle", "phase"], columns="method", values="trace_fuel_error_pct",
                                    sort=False)[args.methods]))

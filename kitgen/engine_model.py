@@ -98,6 +98,11 @@ class EngineParameters:
     # end of a flat full-load plateau (a turbocharged engine's torque held by boost control); ``None``:
     # no plateau, the cubic tail starts at the peak-torque speed
     plateau_end_speed_rpm: float | None = None
+    # a turbocharger's boost threshold: below this speed the exhaust cannot drive the turbine, so the
+    # manifold at full load is at most ``natural_wot_manifold_Pa``, and boost builds up linearly to
+    # ``wot_manifold_Pa`` at the peak-torque (spool-up) speed; ``None``: ``wot_manifold_Pa`` at every speed
+    boost_start_speed_rpm: float | None = None
+    natural_wot_manifold_Pa: float | None = None
 
 
 def mean_piston_speed_mps(speed_rpm, stroke_m: float):
@@ -326,8 +331,30 @@ def pumping_mep_Pa(p: EngineParameters, speed_rpm, load):
     .. math:: PMEP = p_{exh}(N) - [p_{man,closed} + (p_{man,wot} - p_{man,closed})\\,x]
     """
     pexh = exhaust_pressure_Pa(speed_rpm, p.stroke_m, p.exhaust_pressure_Pa, p.exhaust_backpressure_Pa_s2_per_m2)
-    pman = p.closed_throttle_manifold_Pa + (p.wot_manifold_Pa - p.closed_throttle_manifold_Pa) * np.asarray(load)
+    pman = p.closed_throttle_manifold_Pa + (wot_manifold_Pa(p, speed_rpm) - p.closed_throttle_manifold_Pa) * np.asarray(load)
     return pexh - pman
+
+
+def wot_manifold_Pa(p: EngineParameters, speed_rpm):
+    """Intake manifold pressure at full load [Pa].
+
+    Notes
+    -----
+    Without a boost threshold, ``wot_manifold_Pa`` at every speed. A turbocharged engine
+    (``boost_start_speed_rpm`` :math:`N_b`) has no boost below :math:`N_b`: the exhaust energy there
+    cannot drive the turbine, so the manifold at full load holds the natural (unboosted) value
+    :math:`p_{nat}`; boost builds up to :math:`p_{wot}` at the spool-up speed :math:`N_T` (the
+    peak-torque speed, where the boost-limited plateau starts):
+
+    .. math:: p_{man,wot}(N) = p_{nat} + (p_{wot} - p_{nat})\,
+              \mathrm{clip}\left(\frac{N - N_b}{N_T - N_b}, 0, 1\right)
+    """
+    if p.boost_start_speed_rpm is None:
+        return p.wot_manifold_Pa
+    natural = p.wot_manifold_Pa if p.natural_wot_manifold_Pa is None else p.natural_wot_manifold_Pa
+    ramp = np.clip((np.asarray(speed_rpm, dtype=float) - p.boost_start_speed_rpm)
+                   / (p.peak_torque_speed_rpm - p.boost_start_speed_rpm), 0.0, 1.0)
+    return natural + (p.wot_manifold_Pa - natural) * ramp
 
 
 def indicated_efficiency(p: EngineParameters, speed_rpm, imep_Pa, load):

@@ -324,7 +324,10 @@ ENGINE_VARIANTS: dict[str, tuple[Param, ...]] = {
         _p("knock_onset_load", 0.6, "-", "knock retard above 60 % load"),
         _p("enrichment_start_speed_rpm", 4200.0, "rpm", "enrichment rises towards the power peak"),
         _p("enrichment_lambda_min", 0.84, "-", "turbine-inlet protection enrichment"),
-        _p("wot_manifold_Pa", 1.9e5, "Pa", "boost pressure at full load"),
+        _p("wot_manifold_Pa", 1.9e5, "Pa", "boost pressure at full load, once the turbocharger has spooled up"),
+        _p("boost_start_speed_rpm", 1000.0, "rpm", "no boost below this speed: too little exhaust energy to drive "
+                                                   "the turbine; boost builds up to the peak-torque speed"),
+        _p("natural_wot_manifold_Pa", 0.96e5, "Pa", "full-load manifold pressure without boost (synth8's)"),
         _p("map_speeds_rpm", [1000, 1250, 1500, 1750, 2000, 2250, 2500, 2750, 3000, 3500, 4000, 4500, 5000, 5500,
                               6000], "rpm", "denser at low speed, none below 1000 rpm"),
         _p("map_dense_until_rpm", 3000.0, "rpm", "the fine load step applies up to this speed"),
@@ -361,7 +364,7 @@ ENGINE_VARIANTS: dict[str, tuple[Param, ...]] = {
     ),
 }
 #: rows an engine variant may add that synth8's table has none for (synth8's defaults apply otherwise)
-ENGINE_ROWS = ("engine_description", "plateau_end_speed_rpm")
+ENGINE_ROWS = ("engine_description", "plateau_end_speed_rpm", "boost_start_speed_rpm", "natural_wot_manifold_Pa")
 
 
 def variant_parameters(variant: str | None = None) -> tuple[Param, ...]:

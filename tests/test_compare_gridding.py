@@ -63,3 +63,24 @@ def test_the_truth_scores_zero_on_its_own_nodes(truth):
     assert e["region_rms_pct"] == pytest.approx(0.0, abs=1e-9)
     assert e["region_n"] > 1000
     assert e["held_out_rms_pct"] < 0.5
+
+
+def test_summary_scores_steady_phases_apart_from_knife_edges():
+    """Hand-built scores: three phases of one method, one of them on a decision (the truth's own mpg moves
+    by 1.2 % under a nudge, above KNIFE_EDGE_PCT) with the largest error. Over all phases the worst is that
+    phase's +1.6 % and the mean (0.02 - 0.04 + 1.6) / 3 = 0.5267 %; over the steady two the worst is
+    -0.04 % and the mean -0.01 %, and one phase is counted as a knife edge."""
+    from kitgen import compare_gridding as cg
+
+    mpg = pd.DataFrame({"kit": "k", "method": "m", "cycle": ["udds", "udds", "us06"], "phase": ["1", "2", "2"],
+                        "mpg_truth": 30.0, "truth_jitter_pct": [0.001, 0.0, 1.2],
+                        "trace_fuel_error_pct": 0.0, "swap_error_pct": [0.02, -0.04, 1.6],
+                        "derived_error_pct": 0.0})
+    maps = pd.DataFrame({"kit": ["k"], "method": ["m"], "held_out_rms_pct": [0.3], "held_out_max_pct": [1.0],
+                         "region_rms_pct": [0.5], "region_mean_pct": [0.1]})
+    row = cg.summary(maps, mpg).loc["m"]
+    assert row["swap_worst_pct"] == pytest.approx(1.6)
+    assert row["swap_mean_pct"] == pytest.approx((0.02 - 0.04 + 1.6) / 3)
+    assert row["knife_edge_phases"] == 1
+    assert row["steady_swap_worst_pct"] == pytest.approx(-0.04)
+    assert row["steady_swap_mean_pct"] == pytest.approx(-0.01)

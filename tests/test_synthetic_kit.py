@@ -122,6 +122,25 @@ def test_turbo_variant_has_a_flat_plateau_and_its_ratings():
     assert float(syn.max_torque_Nm(4200.0, syn.P)) == pytest.approx(176.0, abs=1e-9)  # synth8: no plateau row
 
 
+def test_turbo_has_no_boost_below_its_threshold():
+    """Hand values from the turbo's table: the full-load manifold is the natural 96 kPa up to the boost
+    threshold (1000 rpm), 190 kPa from the spool-up (peak-torque) speed 1700 rpm on, and halfway between at
+    1350 rpm: 96 + (190 - 96) x 350 / 700 = 143 kPa. An engine without a threshold row (synth8) has its
+    one value at every speed. So at 700 rpm the turbo's light-load pumping is an unboosted engine's:
+    its fuel per revolution at 20 Nm within 5 % of 1000 rpm's (the Willans line's weak speed
+    dependence), where a boosted manifold at 700 rpm read 12 % below it."""
+    from kitgen import engine_model as em
+    from kitgen import synthetic as syn
+
+    e = syn.engine_parameters(syn.variant("turbo-1.5"))
+    wot = em.wot_manifold_Pa(e, np.array([630.0, 1000.0, 1350.0, 1700.0, 4000.0]))
+    np.testing.assert_allclose(wot, [96e3, 96e3, 143e3, 190e3, 190e3], rtol=1e-12)
+    e8 = syn.engine_parameters(syn.P)
+    assert em.wot_manifold_Pa(e8, 700.0) == em.wot_manifold_Pa(e8, 3000.0) == syn.P["wot_manifold_Pa"]
+    q = em.fuel_rate_g_per_s(e, np.array([700.0, 1000.0]), 20.0) / (np.array([700.0, 1000.0]) / 60.0)
+    assert abs(q[0] / q[1] - 1.0) < 0.05
+
+
 def test_variants_refuse_unknown_names():
     """An unknown variant, or a variant row synth8 does not have, is refused by name."""
     from kitgen import synthetic as syn

@@ -35,6 +35,8 @@ def engine_parameters(p: dict) -> em.EngineParameters:
         closed_throttle_manifold_Pa=p["closed_throttle_manifold_Pa"], wot_manifold_Pa=p["wot_manifold_Pa"],
         throttle_shape=p["throttle_shape"], efficiency_scale=p["efficiency_scale"],
         friction_scale=p["friction_scale"], plateau_end_speed_rpm=p.get("plateau_end_speed_rpm"),
+        boost_start_speed_rpm=p.get("boost_start_speed_rpm"),
+        natural_wot_manifold_Pa=p.get("natural_wot_manifold_Pa"),
     )
 
 
