@@ -29,3 +29,20 @@ JOINT = "joint"
 def present_inputs(kit) -> list[str]:
     """The resampled inputs this kit has a file for."""
     return [name for name, kind in INPUT_KINDS.items() if kit.has(kind)]
+
+
+#: the derivations the V&V 20 step's parametric bootstrap of the method runs (docs/validation.md), each with the
+#: kit files it generates from its truth at the kit's own test points, in derivation order
+METHOD_KINDS: dict[str, tuple[str, ...]] = {
+    "engine_map": ("engine_map",),
+    "torque_converter": ("torque_converter",),
+    "transmission": ("trans_efficiency", "trans_spin_loss"),
+    "line_pressure": ("line_pressure",),
+    "road_load": ("coastdown_drive",),
+}
+METHOD_NAMES = tuple(METHOD_KINDS)
+
+
+def present_derivations(kit) -> list[str]:
+    """The derivations of the method's bootstrap this kit has every file for."""
+    return [name for name, kinds in METHOD_KINDS.items() if all(kit.has(k) for k in kinds)]

@@ -171,7 +171,10 @@ class ValidationConfig(_Block):
     u_method: bool = Field(
         True, description="u_method from the parametric bootstrap of the derivation; false: 'not computed' [-].")
     method_replicates: Annotated[int, Field(ge=2)] = Field(
-        40, description="Replicates of the parametric bootstrap of the method [-].")
+        40, description="Replicates of the parametric bootstrap of the engine map's derivation [-].")
+    method_replicates_other: Annotated[int, Field(ge=2)] = Field(
+        20, description="Replicates of the parametric bootstrap of each other derivation (converter, "
+                        "transmission, line pressure, road load) [-].")
     method_batch_size: Annotated[int, Field(ge=1)] = Field(
         10, description="Method replicates per Snakemake job [-].")
     seed: Annotated[int, Field(ge=0)] = Field(

@@ -73,13 +73,19 @@ rule uncertainty_summary:
     input:
         batches=uncertainty_batches,
         results="reports/{vehicle}/results.csv",
-        code=code("pipeline/uncertainty.py", "pipeline/uncertainty_sets.py", "workflow/scripts/uncertainty_summary.py"),
+        # the prediction interval adds the derivation's own error (the V&V 20 step's method bootstrap, its
+        # batched jobs; config validation.u_method) and ranks the step's error beside the inputs
+        method=lambda w: [f"derived/{w.vehicle}/validation/method.csv"] if VALIDATION.u_method else [],
+        numerics="derived/{vehicle}/validation/numerics.csv",
+        code=code("pipeline/uncertainty.py", "pipeline/uncertainty_sets.py", "pipeline/validation.py",
+                  "workflow/scripts/uncertainty_summary.py"),
     output:
         csv="reports/{vehicle}/uncertainty.csv",
         prov="reports/{vehicle}/uncertainty.csv.prov.json",
     params:
         inputs=lambda w: present_inputs(validated_kit(w.vehicle)),
         seed=UNCERTAINTY.seed,
+        k=lambda w: VALIDATION.k,
     log:
         "logs/{vehicle}/uncertainty_summary.log",
     script:

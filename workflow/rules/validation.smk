@@ -6,8 +6,12 @@
 # (pipeline/workflow_config.py). The method's replicates run in batches, one job each, like the
 # uncertainty step's, so --profile profiles/slurm spreads them.
 
+from pipeline.uncertainty_sets import METHOD_NAMES, present_derivations  # noqa: E402  (light: read at parse time)
+
 VALIDATION = WORKFLOW_CONFIG.validation
-VALIDATION_CODE = ["pipeline/validation.py", "pipeline/uncertainty.py", "pipeline/chain.py", "pipeline/engine_map.py"]
+VALIDATION_CODE = ["pipeline/validation.py", "pipeline/uncertainty.py", "pipeline/uncertainty_sets.py", "pipeline/chain.py",
+                   "pipeline/engine_map.py", "pipeline/transmission.py", "pipeline/torque_converter.py",
+                   "pipeline/line_pressure.py", "pipeline/road_load.py"]
 
 
 def _derived_set(v):
@@ -22,9 +26,18 @@ def joint_batches(wildcards):
     return [f"derived/{wildcards.vehicle}/uncertainty/{JOINT}/{b:04d}.csv" for b in range(n)]
 
 
+def _method_n(derivation):
+    """Replicates of one derivation's bootstrap: the map's own count, the others' (config validation)."""
+    return VALIDATION.method_replicates if derivation == "engine_map" else VALIDATION.method_replicates_other
+
+
 def method_batches(wildcards):
-    n = -(-VALIDATION.method_replicates // VALIDATION.method_batch_size)
-    return [f"derived/{wildcards.vehicle}/validation/method/{b:04d}.csv" for b in range(n)]
+    """Every batch of every derivation of the method's bootstrap the kit has the files for."""
+    out = []
+    for d in present_derivations(validated_kit(wildcards.vehicle)):
+        n = -(-_method_n(d) // VALIDATION.method_batch_size)
+        out += [f"derived/{wildcards.vehicle}/validation/method/{d}/{b:04d}.csv" for b in range(n)]
+    return out
 
 
 rule validation_numerics:
@@ -62,6 +75,7 @@ rule validation_method_truth:
         engine="derived/{vehicle}/validation/truth/engine.nc",
     params:
         cycles=lambda w: kit_cycles(w.vehicle),
+        derivations=lambda w: present_derivations(validated_kit(w.vehicle)),
         engine=WORKFLOW_CONFIG.engine.model_dump(),
         driveline=WORKFLOW_CONFIG.driveline.model_dump(),
         parts=lambda w: [Path(p).stem for p in vehicle_json_parts(w)],
@@ -82,14 +96,15 @@ rule validation_method_batch:
         cycles=lambda w: [cycle_csv(w.vehicle, c) for c in kit_cycles(w.vehicle)],
         code=code(*VALIDATION_CODE, "workflow/scripts/validation_method_batch.py", *SIMULATE_CODE),
     output:
-        csv="derived/{vehicle}/validation/method/{batch}.csv",
-        prov="derived/{vehicle}/validation/method/{batch}.csv.prov.json",
+        csv="derived/{vehicle}/validation/method/{derivation}/{batch}.csv",
+        prov="derived/{vehicle}/validation/method/{derivation}/{batch}.csv.prov.json",
     wildcard_constraints:
+        derivation="|".join(METHOD_NAMES),
         batch="[0-9]{4}",
     params:
         seed=VALIDATION.seed,
         batch_size=VALIDATION.method_batch_size,
-        n_replicates=VALIDATION.method_replicates,
+        n_replicates=lambda w: _method_n(w.derivation),
         cycles=lambda w: kit_cycles(w.vehicle),
         engine=WORKFLOW_CONFIG.engine.model_dump(),
         driveline=WORKFLOW_CONFIG.driveline.model_dump(),
@@ -97,7 +112,7 @@ rule validation_method_batch:
     resources:
         runtime=30,
     log:
-        "logs/{vehicle}/validation_method/{batch}.log",
+        "logs/{vehicle}/validation_method/{derivation}_{batch}.log",
     script:
         "../scripts/validation_method_batch.py"
 
@@ -111,7 +126,7 @@ rule validation_method:
         csv="derived/{vehicle}/validation/method.csv",
         prov="derived/{vehicle}/validation/method.csv.prov.json",
     params:
-        n_replicates=VALIDATION.method_replicates,
+        n_replicates=lambda w: {d: _method_n(d) for d in present_derivations(validated_kit(w.vehicle))},
     log:
         "logs/{vehicle}/validation_method.log",
     script:
