@@ -4,7 +4,10 @@ For each generator noise seed, the synthetic kit synth8 is generated afresh
 (``kitgen.synthetic.generate`` with that seed: the same car, other test-cell
 noise), its nominal derived set is made (``pipeline.uncertainty.derive_nominal``),
 ``replicates`` joint replicates are drawn, rederived and simulated, and the 95 %
-percentile interval of each phase's mpg is compared with the mpg simulated on
+percentile interval of each phase's mpg (the input alone) and the prediction
+interval of ``reports/<v>/uncertainty.csv`` (input and method, with
+``--method-replicates``: ``pipeline.validation.with_prediction_interval``, the
+function the workflow's summary calls) are compared with the mpg simulated on
 the truth inputs (``kitgen.truth.write_truth``). A 95 % interval should cover
 the truth in about 95 % of (seed, phase) pairs; the table says, per pair,
 whether it does, the nominal's error against the truth and the interval's half
@@ -29,7 +32,6 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -39,7 +41,7 @@ from kitgen import synthetic as syn  # noqa: E402
 from kitgen import truth  # noqa: E402
 from pipeline import uncertainty as unc  # noqa: E402
 from pipeline import validation as val  # noqa: E402
-from pipeline.readers import read  # noqa: E402
+from pipeline.uncertainty_sets import present_derivations  # noqa: E402
 from pipeline.kit import load_kit  # noqa: E402
 from pipeline.workflow_config import DEFAULTS  # noqa: E402
 from simulate import results  # noqa: E402
@@ -54,20 +56,16 @@ def simulate_set(derived_dir: Path, cycle_paths: dict) -> pd.DataFrame:
 
 def method_part(kit, ctx, nominal_dir: Path, root: Path, cycle_paths: dict, replicates: int,
                 seed: int) -> pd.DataFrame:
-    """u_method of one generated kit: the parametric bootstrap of the map's derivation (pipeline.validation),
-    against the kit's own loose surface as truth, exactly as the workflow's validation_method rules run it."""
-    degree = val.method_settings(ctx)
-    engine_map = read(kit, "engine_map")[0]
-    proxy = val.copy_nominal(nominal_dir, root / "method_truth", unc.DERIVED_FILES)
-    val.method_truth_engine(nominal_dir / "engine.nc", engine_map, degree, proxy / "engine.nc.new")
-    (proxy / "engine.nc.new").replace(proxy / "engine.nc")
-    truth = simulate_set(proxy, cycle_paths)
-    reps = []
-    for r in range(replicates):
-        frames = {"engine_map": val.method_frames(engine_map, degree, val.method_rng(seed, r))}
-        d = unc.derive_set(kit, frames, nominal_dir, root / "method_rep", ctx)
-        reps.append(simulate_set(d, cycle_paths).assign(replicate=r))
-    return val.method_summary(pd.concat(reps, ignore_index=True), truth)[KEY + ["method_bias_pct", "u_method_pct"]]
+    """u_method of one generated kit: the parametric bootstrap of every derivation (pipeline.validation: the map
+    against its loose surface, the others against their derived inputs), exactly as the workflow's
+    validation_method rules run it (``replicates`` per derivation): ``method.csv``'s table."""
+    sim = lambda d: simulate_set(d, cycle_paths)  # noqa: E731
+    derivations = present_derivations(kit)
+    truth_sets = val.method_truth_table(kit, nominal_dir, ctx, root / "method_truth", sim, derivations,
+                                        root / "method_truth_engine.nc")
+    reps = [val.method_replicates(d, kit, nominal_dir, ctx, root / f"method_{d}", sim, seed, range(replicates))
+            for d in derivations]
+    return val.method_summary_all(pd.concat(reps, ignore_index=True), truth_sets)
 
 
 def one_seed(noise_seed: int, replicates: int, cycles_mirror: Path, work: Path, resample_seed: int,
@@ -84,7 +82,7 @@ def one_seed(noise_seed: int, replicates: int, cycles_mirror: Path, work: Path, 
     truth_dir = root / "truth"
     truth.write_truth(truth_dir, p)
     shutil.copyfile(nominal_dir / "simulation.json", truth_dir / "simulation.json")
-    nominal = simulate_set(nominal_dir, cycle_paths).rename(columns={"mpg": "mpg_nominal"})
+    nominal = simulate_set(nominal_dir, cycle_paths)
     true = simulate_set(truth_dir, cycle_paths).rename(columns={"mpg": "mpg_truth"})
     names = unc.present_inputs(kit)
     reps = []
@@ -96,14 +94,15 @@ def one_seed(noise_seed: int, replicates: int, cycles_mirror: Path, work: Path, 
     g = rep.groupby(KEY)["mpg"]
     iv = pd.DataFrame({"mpg_lo95": g.quantile(0.025), "mpg_hi95": g.quantile(0.975),
                        "mpg_replicate_mean": g.mean(), "mpg_sd": g.std(ddof=1)}).reset_index()
-    if method_replicates:
-        iv = iv.merge(method_part(kit, ctx, nominal_dir, root, cycle_paths, method_replicates, method_seed), on=KEY)
-    else:
-        iv["method_bias_pct"], iv["u_method_pct"] = np.nan, np.nan
+    method = (method_part(kit, ctx, nominal_dir, root, cycle_paths, method_replicates, method_seed)
+              if method_replicates else None)
+    # the interval uncertainty.csv gives (pipeline.validation.with_prediction_interval): mpg_lo95, mpg_hi95 the
+    # prediction interval (input and method), mpg_input_lo95, mpg_input_hi95 the joint replicates' percentiles
+    iv = val.with_prediction_interval(nominal.merge(iv, on=KEY), method, None, val.K_95)
     print(f"seed {noise_seed}: {replicates} replicates done", file=sys.stderr, flush=True)
-    out = nominal.merge(true, on=KEY).merge(iv, on=KEY)
-    out["mpg_basic_lo95"], out["mpg_basic_hi95"] = unc.basic_interval(out["mpg_nominal"], out["mpg_lo95"],
-                                                                      out["mpg_hi95"])
+    out = true.merge(iv, on=KEY).rename(columns={"mpg": "mpg_nominal"})
+    out["mpg_basic_lo95"], out["mpg_basic_hi95"] = unc.basic_interval(out["mpg_nominal"], out["mpg_input_lo95"],
+                                                                      out["mpg_input_hi95"])
     out.insert(0, "noise_seed", int(noise_seed))
     return out
 
@@ -111,16 +110,18 @@ def one_seed(noise_seed: int, replicates: int, cycles_mirror: Path, work: Path, 
 def coverage_table(rows: pd.DataFrame) -> pd.DataFrame:
     """Add ``covered`` (truth inside the interval), the nominal's error and the half width, both [%]."""
     out = rows.copy()
-    out["covered"] = (out["mpg_truth"] >= out["mpg_lo95"]) & (out["mpg_truth"] <= out["mpg_hi95"])
+    # covered: the joint replicates' percentile interval (the input alone); covered_pred: uncertainty.csv's
+    # interval (mpg_lo95, mpg_hi95), the prediction interval when the method's part was computed
+    out["covered"] = (out["mpg_truth"] >= out["mpg_input_lo95"]) & (out["mpg_truth"] <= out["mpg_input_hi95"])
+    out["covered_pred"] = (out["mpg_truth"] >= out["mpg_lo95"]) & (out["mpg_truth"] <= out["mpg_hi95"])
+    out["half_width_pred_pct"] = 50 * (out["mpg_hi95"] - out["mpg_lo95"]) / out["mpg_nominal"]
     out["covered_basic"] = (out["mpg_truth"] >= out["mpg_basic_lo95"]) & (out["mpg_truth"] <= out["mpg_basic_hi95"])
     out["nominal_error_pct"] = 100 * (out["mpg_nominal"] / out["mpg_truth"] - 1)
     out["replicate_shift_pct"] = 100 * (out["mpg_replicate_mean"] / out["mpg_nominal"] - 1)
-    out["half_width_pct"] = 50 * (out["mpg_hi95"] - out["mpg_lo95"]) / out["mpg_nominal"]
-    # the prediction interval of pipeline.validation: input and method (each part alone, then both)
+    out["half_width_pct"] = 50 * (out["mpg_input_hi95"] - out["mpg_input_lo95"]) / out["mpg_nominal"]
+    # each part of the prediction interval alone (pipeline.validation.prediction_interval)
     k = val.K_95
-    out["u_input_pct"] = 100 * out["mpg_sd"] / out["mpg_nominal"]
-    for name, ui, um in (("input", out["u_input_pct"], 0.0), ("method", 0.0, out["u_method_pct"]),
-                         ("pred", out["u_input_pct"], out["u_method_pct"])):
+    for name, ui, um in (("input", out["u_input_pct"], 0.0), ("method", 0.0, out["u_method_pct"])):
         lo, hi = val.prediction_interval(out["mpg_nominal"], ui + 0 * out["mpg_nominal"],
                                          um + 0 * out["mpg_nominal"], k)
         out[f"covered_{name}"] = (out["mpg_truth"] >= lo) & (out["mpg_truth"] <= hi)
@@ -172,6 +173,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                      covered_pred=("covered_pred", "mean"),
                                                      method_bias_pct=("method_bias_pct", "mean"))
     print(by_phase.to_string(float_format=lambda x: f"{x:.3f}"))
+    biases = [c for c in table.columns if c.startswith("bias_") and c.endswith("_pct")]
+    if biases:  # each derivation's method bias per phase, mean over the seeds [%]
+        print(table.groupby(["cycle", "phase"])[biases].mean().to_string(float_format=lambda x: f"{x:+.3f}"))
     return 0
 
 

@@ -144,21 +144,78 @@ def error_chart_uri(table: pd.DataFrame, ref: pd.DataFrame | None = None, band_p
     return F.png_data_uri(F.error_chart(rows, band_pct))
 
 
+#: prefix of uncertainty.csv's shares of the prediction's variance (pipeline.validation.with_prediction_interval)
+U2_PREFIX = "u2_share_"
+
+
 def uncertainty_section(unc: pd.DataFrame, weights_lb: Mapping[str, float]) -> dict:
-    """The report's uncertainty section: a row per phase (interval, dominant input) and the sensitivity chart."""
+    """The report's uncertainty section: a row per phase (interval, dominant input) and the sensitivity chart.
+
+    With ``uncertainty.csv``'s prediction interval (``mpg_input_lo95`` beside ``mpg_lo95``) a row also shows
+    the input-only interval, the method's bias and the parts ranked by their share of the prediction's
+    variance, and the chart stacks those shares (step, each input, each derivation's method error); otherwise
+    the inputs' variance shares.
+    """
     dom = V.dominant_inputs(unc)
     share_cols = [c for c in unc.columns if str(c).startswith(V.SHARE_PREFIX)]
     labels = [f"{_weight_name(r.test_weight, weights_lb)} {r.cycle} ph{r.phase}" for r in unc.itertuples()]
+    prediction = "mpg_input_lo95" in unc.columns
     rows = []
     for r, d in zip(unc.itertuples(), dom.itertuples()):
-        rows.append({"weight": _weight_name(r.test_weight, weights_lb), "cycle": r.cycle, "phase": r.phase,
-                     "mpg": _fmt(r.mpg), "lo": _fmt(r.mpg_lo95), "hi": _fmt(r.mpg_hi95),
-                     "half_pct": _fmt(50 * (r.mpg_hi95 - r.mpg_lo95) / r.mpg, 2),
-                     "dominant": d.dominant_input, "share": _fmt(100 * d.dominant_share, 0),
-                     "additivity": _fmt(r.additivity, 2), "n": int(r.n_replicates)})
-    shares = unc[share_cols].rename(columns=lambda c: c.removeprefix(V.SHARE_PREFIX))
-    return {"rows": rows, "chart": F.png_data_uri(F.sensitivity_chart(labels, shares)),
-            "inputs": list(shares.columns)}
+        row = {"weight": _weight_name(r.test_weight, weights_lb), "cycle": r.cycle, "phase": r.phase,
+               "mpg": _fmt(r.mpg), "lo": _fmt(r.mpg_lo95), "hi": _fmt(r.mpg_hi95),
+               "half_pct": _fmt(50 * (r.mpg_hi95 - r.mpg_lo95) / r.mpg, 2),
+               "dominant": d.dominant_input, "share": _fmt(100 * d.dominant_share, 0),
+               "additivity": _fmt(r.additivity, 2), "n": int(r.n_replicates)}
+        if prediction:
+            row.update({"input_lo": _fmt(r.mpg_input_lo95), "input_hi": _fmt(r.mpg_input_hi95),
+                        "method_bias": _signed(r.method_bias_pct, 2), "ranking": str(r.ranking or "")})
+        rows.append(row)
+    u2_cols = [c for c in unc.columns if str(c).startswith(U2_PREFIX)]
+    if prediction and u2_cols:
+        shares = unc[u2_cols].rename(columns=lambda c: c.removeprefix(U2_PREFIX))
+        chart = F.sensitivity_chart(labels, shares, "share of u_num² + u_input² + u_method² of phase mpg [%]")
+    else:
+        shares = unc[share_cols].rename(columns=lambda c: c.removeprefix(V.SHARE_PREFIX))
+        chart = F.sensitivity_chart(labels, shares)
+    return {"rows": rows, "chart": F.png_data_uri(chart), "prediction": prediction,
+            "inputs": [c.removeprefix(V.SHARE_PREFIX) for c in share_cols],
+            "interval_kind": str(unc["interval"].iloc[0]) if "interval" in unc.columns and len(unc) else ""}
+
+
+#: the parts of u_val in words, for the report's sensitivity view
+PART_WORDS = {"num": "u_num (the step)", "input": "u_input (the raw data's scatter)",
+              "D": "u_D (the test's repeatability)", "method": "u_method (the derivation)",
+              **{f"method_{d}": f"u_method of the {d.replace('_', ' ')} derivation"
+                 for d in ("engine_map", "torque_converter", "transmission", "line_pressure", "road_load")}}
+
+
+def budget_section(vv: pd.DataFrame, weights_lb: Mapping[str, float]) -> dict:
+    """The V&V 20 section's sensitivity view: each phase's parts of u_val² ranked (``validation.csv``'s
+    ``share_*``, the method split by derivation where ``share_method_<d>`` is there), the stacked bar chart of
+    those shares, and per part the phases it dominates, in words."""
+    derivations = [c.removeprefix("share_method_") for c in vv.columns if str(c).startswith("share_method_")]
+    parts = ["num", "input", *([f"method_{d}" for d in derivations] or ["method"]), "D"]
+    shares = vv[[f"share_{p}" for p in parts]].rename(columns=lambda c: c.removeprefix("share_"))
+    labels = [f"{_weight_name(r.test_weight, weights_lb)} {r.cycle} ph{r.phase}" for r in vv.itertuples()]
+    rows, by_part = [], {}
+    for r, label in zip(vv.to_dict("records"), labels):
+        rows.append({"label": label, "role": r["role"], "ranking": str(r.get("ranking") or ""),
+                     "better": str(r.get("to_measure_better") or "")})
+        if r["largest_part"]:
+            by_part.setdefault(r["largest_part"], []).append(label)
+    words = []
+    for p, ph in sorted(by_part.items(), key=lambda kv: -len(kv[1])):
+        if len(ph) == len(vv):
+            words.append(f"{PART_WORDS.get(p, p)} is the largest part on every phase")
+        elif 2 * len(ph) > len(vv):
+            others = [lab for lab in labels if lab not in ph]
+            words.append(f"{PART_WORDS.get(p, p)} is the largest on {len(ph)} of {len(vv)} phases (all but "
+                         f"{', '.join(others)})")
+        else:
+            words.append(f"{PART_WORDS.get(p, p)} is the largest on {', '.join(ph)}")
+    chart = F.sensitivity_chart(labels, shares, "share of u_val² of the comparison per phase [%]")
+    return {"rows": rows, "chart": F.png_data_uri(chart), "words": words, "parts": parts}
 
 
 def validation_section(vv: pd.DataFrame, weights_lb: Mapping[str, float]) -> dict:
@@ -181,7 +238,8 @@ def validation_section(vv: pd.DataFrame, weights_lb: Mapping[str, float]) -> dic
                           f"k·u_val {_fmt(r.k_u_val_pct)} %)")
     missing = sorted({p for text in vv["parts_missing"].fillna("") for p in str(text).split(";") if p})
     k = float(vv["k"].iloc[0]) if len(vv) else 2.0
-    return {"rows": rows, "misses": misses, "missing": missing, "k": f"{k:g}", "fine_factor_text": "16 times finer"}
+    return {"rows": rows, "misses": misses, "missing": missing, "k": f"{k:g}", "fine_factor_text": "16 times finer",
+            "budget": budget_section(vv, weights_lb) if "share_num" in vv.columns and len(vv) else None}
 
 
 def _signed(x: float, nd: int = 1) -> str:

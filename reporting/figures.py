@@ -129,7 +129,8 @@ MPS_TO_MPH = 3600.0 / 1609.344
 
 
 @styled
-def sensitivity_chart(labels, shares: pd.DataFrame):
+def sensitivity_chart(labels, shares: pd.DataFrame,
+                      xlabel: str = "share of the variance of phase mpg [%] (one input resampled at a time)"):
     """Each phase's mpg variance split by input: one stacked bar per phase (shares sum to 1).
 
     Parameters
@@ -137,21 +138,26 @@ def sensitivity_chart(labels, shares: pd.DataFrame):
     labels : sequence of str
         One label per phase (bar).
     shares : DataFrame
-        One column per input, one row per phase: its first-order share of the
-        variance [-] (``reports/<v>/uncertainty.csv``, ``share_*``).
+        One column per input (or part of an uncertainty budget), one row per phase: its share of the
+        variance [-] (``reports/<v>/uncertainty.csv``, ``share_*`` or ``u2_share_*``;
+        ``reports/<v>/validation.csv``, ``share_*``).
+    xlabel : str
+        What the shares are of.
     """
     n = len(labels)
     fig, ax = plt.subplots(figsize=(8.5, 0.35 * n + 1.4))
     y = np.arange(n)[::-1]
     left = np.zeros(n)
-    cmap = plt.get_cmap("tab10")
+    # more parts than ten (an uncertainty budget: step, each input, each derivation) need twenty colours
+    n_colours = 10 if shares.shape[1] <= 10 else 20
+    cmap = plt.get_cmap(f"tab{n_colours}")
     for k, col in enumerate(shares.columns):
         w = np.nan_to_num(shares[col].to_numpy(float))
-        ax.barh(y, 100 * w, left=100 * left, color=cmap(k % 10), label=str(col), height=0.7)
+        ax.barh(y, 100 * w, left=100 * left, color=cmap(k % n_colours), label=str(col), height=0.7)
         left += w
     ax.set_yticks(y, labels)
     ax.set_xlim(0, 100)
-    ax.set_xlabel("share of the variance of phase mpg [%] (one input resampled at a time)")
+    ax.set_xlabel(xlabel)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     return fig
 

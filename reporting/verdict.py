@@ -238,6 +238,10 @@ def with_intervals(table: pd.DataFrame, uncertainty: pd.DataFrame | None) -> pd.
         return t
     u = uncertainty[[*KEYS, "mpg_lo95", "mpg_hi95"]]
     t = t.merge(u, on=KEYS, how="left", validate="one_to_one")
+    # uncertainty.csv's interval is the prediction interval (input and method) where it has the input-only one
+    # beside it (pipeline.validation.with_prediction_interval), else the raw data's scatter alone
+    why = ("neither the raw data's scatter nor the derivation's own error explains the difference"
+           if "mpg_input_lo95" in uncertainty.columns else "the scatter of the raw data does not explain the difference")
     notes = []
     for r in t.itertuples():
         avg = getattr(r, "mpg_avg", np.nan)
@@ -247,7 +251,7 @@ def with_intervals(table: pd.DataFrame, uncertainty: pd.DataFrame | None) -> pd.
         elif avg < lo or avg > hi:
             side = "below" if avg < lo else "above"
             notes.append(f"The measured average {avg:.2f} mpg lies {side} the model's 95 % interval "
-                         f"[{lo:.2f}, {hi:.2f}]: the scatter of the raw data does not explain the difference.")
+                         f"[{lo:.2f}, {hi:.2f}]: {why}.")
         elif getattr(r, "mpg_min", avg) < lo or getattr(r, "mpg_max", avg) > hi:
             notes.append(f"The measured average is inside the model's 95 % interval [{lo:.2f}, {hi:.2f}], but the "
                          f"measured range {r.mpg_min:.2f}-{r.mpg_max:.2f} reaches beyond it.")

@@ -208,3 +208,214 @@ def test_prediction_interval_by_hand():
     assert lo[0] == pytest.approx(29.7) and hi[0] == pytest.approx(30.3)
     lo, hi = val.prediction_interval([30.0], [0.3], [np.nan], k=2.0)  # the method not computed: input alone
     assert hi[0] == pytest.approx(30.18)
+
+
+# ---------------------------------------------------------------- the prediction interval of uncertainty.csv
+
+
+def _unc_table():
+    """A summarise() row by hand: 30 mpg, the joint replicates' sd 0.09 mpg (u_input 0.3 %), percentiles
+    29.8 / 30.2, input shares 2/3 engine map, 1/3 fuel meter."""
+    return pd.DataFrame({"test_weight": ["w"], "cycle": ["c"], "phase": [1], "mpg": [30.0], "mpg_lo95": [29.8],
+                         "mpg_hi95": [30.2], "mpg_basic_lo95": [29.8], "mpg_basic_hi95": [30.2], "bias_pct": [0.0],
+                         "mpg_sd": [0.09], "n_replicates": [100], "share_engine_map": [2 / 3],
+                         "share_fuel_meter": [1 / 3]})
+
+
+def _method_table():
+    """method.csv by hand: the map's u_method 0.4 % (bias -0.4), the converter's 0.2 % (bias +0.2): combined
+    sqrt(0.4^2 + 0.2^2) = 0.4472 %, bias -0.2 %."""
+    return pd.DataFrame({"test_weight": ["w"], "cycle": ["c"], "phase": [1], "u_method_engine_map_pct": [0.4],
+                         "u_method_torque_converter_pct": [0.2], "u_method_pct": [math.sqrt(0.2)],
+                         "method_bias_pct": [-0.2]})
+
+
+def test_uncertainty_csv_interval_is_the_prediction_interval_with_the_method():
+    """Hand calculation: half width 2 sqrt(0.3^2 + 0.2) = 2 x 0.5385 % = 1.077 % of 30 mpg = 0.3231 mpg."""
+    t = val.with_prediction_interval(_unc_table(), _method_table(), None, k=2.0).iloc[0]
+    half = 2.0 * math.sqrt(0.3**2 + 0.2) / 100 * 30.0
+    assert t["mpg_lo95"] == pytest.approx(30.0 - half) and t["mpg_hi95"] == pytest.approx(30.0 + half)
+    assert (t["mpg_input_lo95"], t["mpg_input_hi95"]) == (29.8, 30.2)  # the input-only interval, kept by name
+    assert t["u_input_pct"] == pytest.approx(0.3) and t["method_bias_pct"] == -0.2
+    assert t["interval"] == "prediction: input and method"
+    # the same row without the method: the input's part alone, and said
+    alone = val.with_prediction_interval(_unc_table(), None, None, k=2.0).iloc[0]
+    assert alone["mpg_hi95"] == pytest.approx(30.0 * (1 + 0.006)) and alone["interval"].startswith("input only")
+
+
+def test_u2_shares_sum_to_one_and_rank_the_parts():
+    """Hand calculation: u_num 0.1, u_input 0.3 (2/3 map, 1/3 meter), u_method map 0.4, converter 0.2:
+    total 0.01 + 0.09 + 0.16 + 0.04 = 0.30 %^2; shares 1/30, 0.2, 0.1, 0.5333, 0.1333."""
+    num = pd.DataFrame({"test_weight": ["w"], "cycle": ["c"], "phase": [1], "u_num_pct": [0.1]})
+    t = val.with_prediction_interval(_unc_table(), _method_table(), num, k=2.0).iloc[0]
+    expected = {"num": 0.01 / 0.3, "input_engine_map": 0.06 / 0.3, "input_fuel_meter": 0.03 / 0.3,
+                "method_engine_map": 0.16 / 0.3, "method_torque_converter": 0.04 / 0.3}
+    for name, share in expected.items():
+        assert t[f"u2_share_{name}"] == pytest.approx(share), name
+    assert sum(t[c] for c in t.index if c.startswith("u2_share_")) == pytest.approx(1.0)
+    assert t["largest_part"] == "method_engine_map"
+    assert t["ranking"] == ("method_engine_map 53 %, input_engine_map 20 %, method_torque_converter 13 %, "
+                            "input_fuel_meter 10 %, num 3 %")
+    # the interval has no u_num in it (the car's own mpg at this step): the same as without numerics
+    assert t["mpg_hi95"] == pytest.approx(val.with_prediction_interval(_unc_table(), _method_table()).iloc[0]["mpg_hi95"])
+
+
+def test_validation_table_splits_the_methods_share_by_derivation_and_says_what_to_measure():
+    results, measured, u_num, u_input, _ = _parts()
+    method = pd.DataFrame({"test_weight": ["w", "w"], "cycle": ["c", "c"], "phase": [1, 2],
+                           "u_method_engine_map_pct": [0.48, 0.0], "u_method_torque_converter_pct": [0.36, 0.0],
+                           "u_method_pct": [0.6, 0.0], "method_bias_pct": [-0.5, 0.0]})
+    r = val.validation_table(results, measured, u_num, u_input, method).iloc[0]
+    assert r["share_method_engine_map"] + r["share_method_torque_converter"] == pytest.approx(r["share_method"])
+    assert r["share_method_engine_map"] / r["share_method_torque_converter"] == pytest.approx(0.48**2 / 0.36**2)
+    # u_D 0.627 % is the largest part (0.393 %^2 of 0.09 + 0.04 + 0.36 + 0.393 = 0.883: 45 %), then the map (0.2304: 26 %)
+    assert r["ranking"].startswith("D 45 %, method_engine_map 26 %, method_torque_converter 15 %")
+    assert r["to_measure_better"] == val.IMPROVE["D"]
+
+
+# ---------------------------------------------------------------- u_method of the other derivations
+
+
+def _reps(derivation, deltas_pct, base):
+    return pd.DataFrame({"derivation": derivation, "replicate": range(len(deltas_pct)), "test_weight": "w",
+                         "cycle": "c", "phase": 1, "mpg": [base * (1 + d / 100) for d in deltas_pct]})
+
+
+def test_method_summary_all_each_derivation_against_its_own_truth_and_combined():
+    """The map is compared with its smooth truth (set 'truth', 20 mpg), the converter with the derived inputs
+    (set 'nominal', 20.2 mpg), never with a set re-derived from the truth's own data ('noise_free_*', which
+    would hide the bias). Hand: map deltas +0.1..+0.4 % (bias 0.25), converter -0.3, -0.1 % (bias -0.2);
+    u_d = sqrt(b^2 + s^2/n), u_method = sqrt(u_map^2 + u_conv^2), bias shown as their sum +0.05 %."""
+    keys = {"test_weight": "w", "cycle": "c", "phase": 1}
+    truth = pd.DataFrame([{**keys, "set": "truth", "mpg": 20.0}, {**keys, "set": "nominal", "mpg": 20.2},
+                          {**keys, "set": "noise_free_engine_map", "mpg": 20.05},
+                          {**keys, "set": "noise_free_torque_converter", "mpg": 20.2 * 0.998}])
+    reps = pd.concat([_reps("engine_map", [0.1, 0.2, 0.3, 0.4], 20.0), _reps("torque_converter", [-0.3, -0.1], 20.2)])
+    m = val.method_summary_all(reps, truth).iloc[0]
+    assert m["bias_engine_map_pct"] == pytest.approx(0.25)
+    assert m["bias_torque_converter_pct"] == pytest.approx(-0.2)
+    assert m["noise_free_torque_converter_pct"] == pytest.approx(-0.2)
+    u_map = math.sqrt(0.25**2 + np.var([0.1, 0.2, 0.3, 0.4], ddof=1) / 4)
+    u_conv = math.sqrt(0.2**2 + np.var([-0.3, -0.1], ddof=1) / 2)
+    assert m["u_method_engine_map_pct"] == pytest.approx(u_map)
+    assert m["u_method_torque_converter_pct"] == pytest.approx(u_conv)
+    assert m["u_method_pct"] == pytest.approx(math.sqrt(u_map**2 + u_conv**2))
+    assert m["method_bias_pct"] == pytest.approx(0.05)
+    assert m["largest_derivation"] == "engine_map"
+    assert val.method_derivations(val.method_summary_all(reps, truth)) == ["engine_map", "torque_converter"]
+
+
+def test_converter_data_come_from_the_truth_table_at_the_kits_points(synth):
+    """Noise-free: T_in = (n / K(SR))^2 and T_out = TR(SR) T_in of the truth table (the derived converter); with
+    noise: each torque carries the kit's own residual about its GCV fit (same size, random sign)."""
+    kit, ctx, nominal = synth
+    sweep = read(kit, "torque_converter")[0]
+    free = val.method_frames_converter(sweep, nominal / "torque_converter.nc", None)
+    with xr.open_dataset(nominal / "torque_converter.nc", engine="netcdf4") as f:
+        ds = f.load()
+    sr = sweep["speed_ratio"].to_numpy(float)
+    k_truth = np.interp(sr, ds["speed_ratio"].values, ds["k_factor"].values)
+    assert np.allclose(sweep["input_speed_rpm"] / np.sqrt(free["input_torque_Nm"]), k_truth, rtol=1e-9)
+    noisy = val.method_frames_converter(sweep, nominal / "torque_converter.nc", val.derivation_rng(1, 0,
+                                                                                                 "torque_converter"))
+    fit, _ = unc.gcv_polynomial_fit(sr, sweep["input_torque_Nm"].to_numpy(float), unc.CONVERTER_MAX_DEGREE)
+    kit_resid = np.abs(sweep["input_torque_Nm"].to_numpy(float) - fit)
+    drawn = np.abs(noisy["input_torque_Nm"].to_numpy(float) - free["input_torque_Nm"].to_numpy(float))
+    n, p = sr.size, _  # wild bootstrap: each point its own residual, inflated by sqrt(n/(n-p))
+    assert np.allclose(drawn, kit_resid * math.sqrt(n / (n - p)), rtol=1e-9, atol=1e-12)
+
+
+def test_transmission_data_reproduce_the_truth_tables_through_the_derivation(synth, tmp_path):
+    """Noise-free stand data from the derived tables, derived again, give the tables back at the tested
+    points (spin loss within 0.01 Nm, gear efficiency within 0.002): the truth is the derived input, its data
+    are what the stand would have logged from it; with noise, each point moves by the kit's own residual."""
+    kit, ctx, nominal = synth
+    eff, spin = read(kit, "trans_efficiency")[0], read(kit, "trans_spin_loss")[0]
+    tr = kit.config.transmission
+    free = val.method_frames_transmission(eff, spin, nominal / "transmission.nc", tr.gear_ratios.value,
+                                          tr.final_drive_ratio.value, None)
+    out = unc.derive_set(kit, free, nominal, tmp_path / "free", ctx)
+    from pipeline.transmission import total_efficiency
+
+    with xr.open_dataset(nominal / "transmission.nc", engine="netcdf4") as f:
+        truth = f.load()
+    with xr.open_dataset(out / "transmission.nc", engine="netcdf4") as f:
+        again = f.load()
+    args = (eff["gear"].to_numpy(int), eff["oil_temp_C"], eff["line_pressure_bar"], eff["input_speed_rpm"],
+            eff["input_torque_Nm"])
+    assert np.allclose(total_efficiency(again, *args), total_efficiency(truth, *args), atol=2e-3)
+    noisy = val.method_frames_transmission(eff, spin, nominal / "transmission.nc", tr.gear_ratios.value,
+                                           tr.final_drive_ratio.value, val.derivation_rng(1, 0, "transmission"))
+    moved = noisy["trans_spin_loss"]["loss_torque_Nm"] - free["trans_spin_loss"]["loss_torque_Nm"]
+    assert 0 < np.std(moved) < 0.5  # synth8's spin-loss noise: kitgen noise_spin_Nm (tenths of a Nm)
+
+
+def test_coastdown_from_the_truth_rederives_the_truths_offsets(synth):
+    """Synthetic truth the test builds: the coast the nominal offsets give (road_load.simulate_coastdown from each
+    stretch's start speed), derived again by the chain, gives those offsets back (within 0.05 N and
+    0.005 N/(m/s): the fit's trapezoidal integrals against the exact coast)."""
+    import json
+
+    from pipeline import chain
+
+    kit, ctx, nominal = synth
+    coast = read(kit, "coastdown_drive")[0]
+    truth_mph = val.coast_truth_speed_mph(kit, coast, nominal, ctx)
+    assert np.max(np.abs(truth_mph - coast["vehicle_speed_mph"])) < 2.0  # close to the logged coast
+    free = val.method_frames_road_load(coast, truth_mph, None)
+    with open(nominal / "parts" / "line_pressure.json", encoding="utf-8") as f:
+        lp = json.load(f)["line_pressure"]
+    with open(nominal / "parts" / "rolling_radius.json", encoding="utf-8") as f:
+        radius = json.load(f)["rolling_radius_m"]
+    with open(nominal / "parts" / "road_load.json", encoding="utf-8") as f:
+        true_part = json.load(f)["road_load"]
+    with xr.open_dataset(nominal / "transmission.nc", engine="netcdf4") as f:
+        trans = f.load()
+    part = chain.road_load_piece(kit, free, trans, lp, radius, nominal / "engine.nc", ctx)[0]["road_load"]
+    for name, entry in part.items():
+        assert entry["offset_N"][0] == pytest.approx(true_part[name]["offset_N"][0], abs=0.05)
+        assert entry["offset_N"][1] == pytest.approx(true_part[name]["offset_N"][1], abs=0.005)
+
+
+def test_every_derivation_of_the_method_runs_on_synth8(synth, tmp_path, cycles_mirror):
+    """One replicate of each derivation through the chain and the simulator: every phase's mpg within 2 % of
+    the nominal (a replicate is another draw of the kit's own scatter about its own derived inputs)."""
+    from pipeline.uncertainty_sets import present_derivations
+    from simulate import results
+
+    kit, ctx, nominal = synth
+    cycles = {c: Path(cycles_mirror) / f"{c}.csv" for c in ("udds", "hwfet", "us06", "la92")}
+    sim = lambda d: results.phase_mpg(d, cycles)  # noqa: E731
+    nom = sim(nominal)
+    assert present_derivations(kit) == ["engine_map", "torque_converter", "transmission", "line_pressure",
+                                        "road_load"]
+    for d in present_derivations(kit)[1:]:
+        r = val.method_replicates(d, kit, nominal, ctx, tmp_path / d, sim, 3, range(1))
+        assert np.all(np.abs(r["mpg"].to_numpy() / nom["mpg"].to_numpy() - 1) < 0.02), d
+
+
+def test_report_ranks_the_parts_of_u_val_and_says_which_dominates():
+    from reporting.build import budget_section, uncertainty_section, validation_section
+    from reporting.verdict import with_intervals
+
+    results, measured, u_num, u_input, _ = _parts()
+    method = pd.DataFrame({"test_weight": ["w", "w"], "cycle": ["c", "c"], "phase": [1, 2],
+                           "u_method_engine_map_pct": [0.48, 0.0], "u_method_torque_converter_pct": [0.36, 0.0],
+                           "u_method_pct": [0.6, 0.0], "method_bias_pct": [-0.5, 0.0]})
+    vv = val.validation_table(results, measured, u_num, u_input, method)
+    b = budget_section(vv, {"w": 3000.0})
+    assert b["parts"] == ["num", "input", "method_engine_map", "method_torque_converter", "D"]
+    assert b["chart"].startswith("data:image/png;base64,")
+    # phase 1: u_D largest (45 %); phase 2: u_D alone (u_num, u_input, u_method 0; 0.1 mpg range)
+    assert b["words"] == ["u_D (the test's repeatability) is the largest part on every phase"]
+    assert b["rows"][0]["better"] == "more repeated tests of this phase"
+    assert validation_section(vv, {"w": 3000.0})["budget"]["rows"] == b["rows"]
+    # uncertainty.csv with the prediction interval: the section and the verdict's sentence say so
+    unc_t = val.with_prediction_interval(_unc_table().assign(additivity=1.0), _method_table(), None)
+    sec = uncertainty_section(unc_t, {"w": 3000.0})
+    assert sec["prediction"] and sec["rows"][0]["input_lo"] == "29.80" and sec["rows"][0]["method_bias"] == "-0.20"
+    assert sec["rows"][0]["ranking"].startswith("method_engine_map")
+    table = pd.DataFrame({"test_weight": ["w"], "cycle": ["c"], "phase": [1], "mpg": [30.0], "mpg_avg": [31.0],
+                          "mpg_min": [30.9], "mpg_max": [31.1]})
+    note = with_intervals(table, unc_t).loc[0, "interval_note"]
+    assert "above the model's 95 % interval" in note and "nor the derivation's own error" in note
