@@ -10,8 +10,10 @@ here from evidence:
 * ``u_input``: the raw data's scatter carried through the derivation
   (``reports/<v>/uncertainty.csv``, ``pipeline.uncertainty``);
 * ``u_method``: the derivation's own error on this kit's test plan, by a
-  parametric bootstrap of the method against a smooth truth
-  (:func:`method_truth_engine`, :func:`method_frames`, :func:`method_summary`);
+  parametric bootstrap of each derivation against a smooth truth (the map:
+  :func:`method_truth_engine`, :func:`method_frames`; the converter,
+  transmission, line pressure and road load against their derived inputs:
+  :func:`method_data`; :func:`method_summary_all`);
 * ``u_D``: the test's repeatability (:func:`repeatability`).
 
 :math:`u_{val} = \\sqrt{u_{num}^2 + u_{input}^2 + u_{method}^2 + u_D^2}`
@@ -702,7 +704,10 @@ def validation_table(results: pd.DataFrame, measured: pd.DataFrame, u_num: pd.Da
         method_bias_pct, u_D_pct, u_D_source, u_val_pct, k, k_u_val_pct, beyond_pct, verdict,
         parts_missing``, ``share_num, share_input, share_method, share_D`` (each part's share of
         :math:`u_{val}^2`), ``largest_part``, and ``pred_lo95_mpg, pred_hi95_mpg`` (the car's own mpg under
-        this model, :func:`prediction_interval`): every u in % of D, a standard uncertainty.
+        this model, :func:`prediction_interval`); with a ``method.csv`` of several derivations
+        (:func:`method_summary_all`) ``share_method_<d>`` (each derivation's part of ``share_method``), then
+        ``ranking`` (the parts, the method's split by derivation, largest first with their shares) and
+        ``to_measure_better`` (:data:`IMPROVE` of the largest): every u in % of D, a standard uncertainty.
 
     Notes
     -----

@@ -330,9 +330,11 @@ def test_uncertainty_rules_and_report(project, cycles_mirror):
     root = project.root
     snakemake = Path(sys.executable).with_name("snakemake")
     small = "uncertainty={replicates: 4, replicates_per_input: 2, batch_size: 2, in_report: true}"
+    # the prediction interval needs the method's bootstrap (docs/validation.md): a few replicates of each
+    method = "validation={method_replicates: 2, method_replicates_other: 2, method_batch_size: 2}"
     proc = subprocess.run([str(snakemake), f"reports/{VEHICLE}.html", "--cores", "2", "--config",
-                           f"cycles_mirror={cycles_mirror}", small], cwd=root, capture_output=True, text=True,
-                          timeout=900)
+                           f"cycles_mirror={cycles_mirror}", small, method], cwd=root, capture_output=True,
+                          text=True, timeout=900)
     if proc.returncode != 0:
         pytest.fail(f"snakemake failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-6000:]}")
     u = pd.read_csv(root / "reports" / VEHICLE / "uncertainty.csv")
@@ -345,6 +347,13 @@ def test_uncertainty_rules_and_report(project, cycles_mirror):
     # tests/test_uncertainty.py: twice issue 8's 0.5 % between derived and true inputs)
     assert (u["mpg_hi95"] > u["mpg_lo95"]).all()
     assert (u["bias_pct"].abs() < 1.0).all()
+    # the interval is the prediction interval: input and method, so at least as wide as the input's part alone
+    assert (u["interval"] == "prediction: input and method").all()
+    assert (u["mpg_hi95"] - u["mpg_lo95"] >= 2 * 2 * u["mpg_sd"] * (1 - 1e-9)).all()
+    assert np.allclose(u[[c for c in u.columns if c.startswith("u2_share_")]].sum(axis=1), 1.0)
+    method_csv = pd.read_csv(root / "derived" / VEHICLE / "validation" / "method.csv")
+    assert {"u_method_engine_map_pct", "u_method_torque_converter_pct", "u_method_transmission_pct",
+            "u_method_line_pressure_pct", "u_method_road_load_pct"} <= set(method_csv.columns)
     html = (root / "reports" / f"{VEHICLE}.html").read_text(encoding="utf-8")
     assert 'id="uncertainty"' in html and "uncertainty-row" in html
     # the nominal results did not move: the uncertainty jobs write only their own files
