@@ -101,6 +101,9 @@ def one_seed(noise_seed: int, replicates: int, cycles_mirror: Path, work: Path, 
     iv = val.with_prediction_interval(nominal.merge(iv, on=KEY), method, None, val.K_95)
     print(f"seed {noise_seed}: {replicates} replicates done", file=sys.stderr, flush=True)
     out = true.merge(iv, on=KEY).rename(columns={"mpg": "mpg_nominal"})
+    if method is not None:  # each derivation's method bias beside the interval
+        m = method.assign(phase=method["phase"].astype(int))
+        out = out.merge(m[KEY + [f"bias_{d}_pct" for d in val.method_derivations(m)]], on=KEY, how="left")
     out["mpg_basic_lo95"], out["mpg_basic_hi95"] = unc.basic_interval(out["mpg_nominal"], out["mpg_input_lo95"],
                                                                       out["mpg_input_hi95"])
     out.insert(0, "noise_seed", int(noise_seed))
