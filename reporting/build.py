@@ -180,7 +180,8 @@ def uncertainty_section(unc: pd.DataFrame, weights_lb: Mapping[str, float]) -> d
         chart = F.sensitivity_chart(labels, shares)
     return {"rows": rows, "chart": F.png_data_uri(chart), "prediction": prediction,
             "inputs": [c.removeprefix(V.SHARE_PREFIX) for c in share_cols],
-            "interval_kind": str(unc["interval"].iloc[0]) if "interval" in unc.columns and len(unc) else ""}
+            "interval_kind": str(unc["interval"].iloc[0]) if "interval" in unc.columns and len(unc) else "",
+            "k": f"{float(unc['k'].iloc[0]):g}" if "k" in unc.columns and len(unc) else "2"}
 
 
 #: the parts of u_val in words, for the report's sensitivity view
