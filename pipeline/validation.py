@@ -346,7 +346,8 @@ def method_frames_converter(sweep: pd.DataFrame, truth_nc: str | Path, rng: np.r
     k = ds["k_factor_norm"].to_numpy().astype(float) * float(ds.attrs["stall_k_factor"])
     sr = sweep["speed_ratio"].to_numpy(float)
     t_in = (sweep["input_speed_rpm"].to_numpy(float) / np.interp(sr, grid, k)) ** 2
-    true = {"input_torque_Nm": t_in, "output_torque_Nm": np.interp(sr, grid, ds["torque_ratio"].to_numpy().astype(float)) * t_in}
+    tr_at = np.interp(sr, grid, ds["torque_ratio"].to_numpy().astype(float))
+    true = {"input_torque_Nm": t_in, "output_torque_Nm": tr_at * t_in}
     out = sweep.copy()
     for col, t in true.items():
         if rng is None:

@@ -257,7 +257,8 @@ def test_u2_shares_sum_to_one_and_rank_the_parts():
     assert t["ranking"] == ("method_engine_map 53 %, input_engine_map 20 %, method_torque_converter 13 %, "
                             "input_fuel_meter 10 %, num 3 %")
     # the interval has no u_num in it (the car's own mpg at this step): the same as without numerics
-    assert t["mpg_hi95"] == pytest.approx(val.with_prediction_interval(_unc_table(), _method_table()).iloc[0]["mpg_hi95"])
+    without_num = val.with_prediction_interval(_unc_table(), _method_table()).iloc[0]
+    assert t["mpg_hi95"] == pytest.approx(without_num["mpg_hi95"])
 
 
 def test_validation_table_splits_the_methods_share_by_derivation_and_says_what_to_measure():
@@ -268,7 +269,8 @@ def test_validation_table_splits_the_methods_share_by_derivation_and_says_what_t
     r = val.validation_table(results, measured, u_num, u_input, method).iloc[0]
     assert r["share_method_engine_map"] + r["share_method_torque_converter"] == pytest.approx(r["share_method"])
     assert r["share_method_engine_map"] / r["share_method_torque_converter"] == pytest.approx(0.48**2 / 0.36**2)
-    # u_D 0.627 % is the largest part (0.393 %^2 of 0.09 + 0.04 + 0.36 + 0.393 = 0.883: 45 %), then the map (0.2304: 26 %)
+    # u_D 0.627 % is the largest part (0.393 %^2 of 0.09 + 0.04 + 0.36 + 0.393 = 0.883: 45 %), then the map
+    # (0.2304: 26 %)
     assert r["ranking"].startswith("D 45 %, method_engine_map 26 %, method_torque_converter 15 %")
     assert r["to_measure_better"] == val.IMPROVE["D"]
 
