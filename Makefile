@@ -81,7 +81,8 @@ NOISE_SEEDS ?= 200
 noise-refusals: $(BIN)/.installed
 	$(BIN)/python bench/noise_refusals.py --seeds $(NOISE_SEEDS)
 
-# FASTSim 3.1 beside our simulator, alternating the two (the optional `bench` extra, installed here)
+# FASTSim 3.1 beside our simulator, alternating the two (the optional `bench` extra, installed here):
+# a. both at their defaults, b. both on the same 0.01 s schedule, c. each one's fuel change to a finer step
 ROUNDS ?= 5
 bench-vs-fastsim: $(BIN)/.installed
 	@$(BIN)/python -c "import fastsim" 2>/dev/null || { echo "installing the bench extra (FASTSim 3.1)"; \
