@@ -30,8 +30,9 @@ def read_study(path: str | Path) -> tuple[dict, pd.DataFrame]:
     """Read a study file; return its settings and one row per variant.
 
     The file holds ``vehicle``, optional ``cycles`` (default: the cycles of
-    each variant's test weight), optional ``batch_size`` (default 100) and
-    either ``factors`` (factor -> list of levels; the full factorial is run)
+    each variant's test weight), optional ``batch_size`` (variants per job;
+    ``None`` when the file leaves it out: the workflow then chooses it with
+    :func:`default_batch_size`) and either ``factors`` (factor -> list of levels; the full factorial is run)
     or ``variants`` (a list of mappings). A factor left out keeps the kit's
     value (``null`` in the table).
 
@@ -83,8 +84,8 @@ def read_study(path: str | Path) -> tuple[dict, pd.DataFrame]:
     table.insert(0, "variant", np.arange(len(table)))
     settings = {"vehicle": spec["vehicle"], "description": spec.get("description", ""),
                 "cycles": list(spec["cycles"]) if spec.get("cycles") else None,
-                "batch_size": int(spec.get("batch_size", 100))}
-    if settings["batch_size"] < 1:
+                "batch_size": None if spec.get("batch_size") is None else int(spec["batch_size"])}
+    if settings["batch_size"] is not None and settings["batch_size"] < 1:
         raise InputError(path, "batch_size >= 1", column="batch_size", found=settings["batch_size"])
     return settings, table
 
@@ -92,3 +93,109 @@ def read_study(path: str | Path) -> tuple[dict, pd.DataFrame]:
 def n_batches(n_variants: int, batch_size: int) -> int:
     """How many batches of at most ``batch_size`` variants a study of ``n_variants`` runs (at least one)."""
     return max(1, math.ceil(n_variants / batch_size))
+
+
+#: Fewest variants in a batch of a local run's default batching (see :func:`default_batch_size`).
+MIN_BATCH_VARIANTS = 100
+#: Most batches per core in a local run's default batching.
+BATCHES_PER_CORE = 4
+#: Fewest variants in a batch of a cluster run's default batching.
+MIN_CLUSTER_BATCH_VARIANTS = 500
+#: Most batches any default batching makes.
+MAX_BATCHES = 200
+
+
+def default_batch_size(n_variants: int, cores: int | None, *, min_batch: int = MIN_BATCH_VARIANTS,
+                       batches_per_core: int = BATCHES_PER_CORE,
+                       min_cluster_batch: int = MIN_CLUSTER_BATCH_VARIANTS,
+                       max_batches: int = MAX_BATCHES) -> int:
+    r"""Variants per batch for a study whose file sets no ``batch_size``.
+
+    Parameters
+    ----------
+    n_variants : int
+        The study's variants [-].
+    cores : int or None
+        Cores of a local run (Snakemake's ``--cores``) [-]; ``None`` on a cluster executor, where each
+        batch is a job of its own and the number running at once is the scheduler's.
+    min_batch, batches_per_core, min_cluster_batch, max_batches : int
+        The rule's constants (module defaults) [-].
+
+    Returns
+    -------
+    int
+        The batch size [variants]; :func:`n_batches` gives the count.
+
+    Notes
+    -----
+    Each batch is one job, one process: it pays a start (the interpreter, the imports, numba's
+    cache, the derived inputs; about 1.5 s of CPU on a 2-core machine) before its runs (10-40 ms
+    each, variants times cycles). With :math:`N` variants, :math:`P` cores and :math:`B` equal
+    batches, the wall time is about :math:`\lceil B/P \rceil (t_0 + N c / B)`: fewer batches cost
+    fewer starts, and a count that is not a whole number of rounds of the cores leaves cores idle
+    at the end. Locally, then,
+
+    .. math:: B = \min\left(\lfloor N / n_{min} \rfloor,\ k P,\ B_{max}\right), \quad
+              B \leftarrow P \lfloor B / P \rfloor \text{ when } B \ge P, \quad B \ge 1,
+
+    with :math:`n_{min}` = ``min_batch`` (a batch splits only when its halves' runs, in parallel,
+    save more wall time than a second start costs) and :math:`k` = ``batches_per_core`` (a few
+    rounds, so a core slowed by other work or holding the slower variants is caught up by the
+    others; each round costs one more start, under 2 % of a large study's runs). On a cluster
+    (``cores`` ``None``) the jobs queue, each paying the scheduler's latency as well, so batches
+    hold at least ``min_cluster_batch`` variants (about a minute of runs over four cycles, far
+    inside the rule's runtime) and at most ``max_batches`` are made. The size is
+    :math:`\lceil N / B \rceil`. The study's results do not depend on it
+    (``study_summary`` sorts the rows by variant and cycle).
+    """
+    if n_variants < 1:
+        raise ValueError(f"a study of at least one variant; found {n_variants}")
+    if cores is None:
+        n = min(n_variants // min_cluster_batch, max_batches)
+    else:
+        if cores < 1:
+            raise ValueError(f"cores >= 1; found {cores}")
+        n = min(n_variants // min_batch, batches_per_core * cores, max_batches)
+        if n >= cores:
+            n -= n % cores  # whole rounds of the cores
+    return math.ceil(n_variants / max(1, n))
+
+
+def batch_rows(table: pd.DataFrame, batch: int, batch_size: int) -> pd.DataFrame:
+    """The variants of batch ``batch`` (from 0) when ``table`` (:func:`read_study`'s) is cut into batches
+    of ``batch_size`` in variant order."""
+    return table.iloc[batch * batch_size:(batch + 1) * batch_size]
+
+
+def gather_batches(batches: list[pd.DataFrame], table: pd.DataFrame, source: str = "study") -> pd.DataFrame:
+    """A study's batches as one table, sorted by variant and cycle, whatever the batching.
+
+    Parameters
+    ----------
+    batches : list of DataFrame
+        The batches' rows (``simulate.sweep.run_batch``'s), in any order.
+    table : DataFrame
+        The study's variants (:func:`read_study`'s).
+    source : str
+        What to name in an error (the study file).
+
+    Raises
+    ------
+    InputError
+        When a variant of the study is missing from the batches or appears twice on a cycle (batch
+        files left from another batching).
+    """
+    import pandas as pd
+
+    results = pd.concat(batches, ignore_index=True)
+    results = results.sort_values(["variant", "cycle"], kind="stable").reset_index(drop=True)
+    twice = results.duplicated(["variant", "cycle"])
+    if twice.any():
+        row = results.loc[twice.idxmax()]
+        raise InputError(source, "each variant once per cycle in the batches", column="variant",
+                         found=f"variant {row['variant']} twice on {row['cycle']}")
+    missing = sorted(set(table["variant"]) - set(results["variant"]))
+    if missing:
+        raise InputError(source, f"every variant of the study (0 to {len(table) - 1}) in the batches",
+                         column="variant", found=f"{len(missing)} missing, the first {missing[0]}")
+    return results

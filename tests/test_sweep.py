@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 from simulate.errors import InputError
+from simulate.study_file import batch_rows, default_batch_size, gather_batches
 from simulate.sweep import n_batches, read_study, vary_model
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -31,7 +32,65 @@ def test_full_factorial_has_the_product_of_levels(tmp_path):
     settings, table = read_study(p)
     assert len(table) == 12 and table["variant"].tolist() == list(range(12))
     assert table["displacement_scale"].isna().all()
-    assert settings["batch_size"] == 100 and n_batches(12, 5) == 3
+    assert settings["batch_size"] is None and n_batches(12, 5) == 3  # unset: the workflow chooses
+
+
+def test_an_explicit_batch_size_is_read(tmp_path):
+    settings, _ = read_study(write(tmp_path, "vehicle: v\nbatch_size: 7\nfactors: {road_load_scale: [1]}\n"))
+    assert settings["batch_size"] == 7
+
+
+@pytest.mark.parametrize("n_variants, cores, size, count", [
+    # hand-worked: B = min(N // 100, 4 P, 200), down to a multiple of P when B >= P; size ceil(N / B)
+    (10_000, 2, 1_250, 8),     # min(100, 8) = 8: bench10000's hand-set batches
+    (2_000, 2, 250, 8),        # min(20, 8) = 8
+    (1_001, 2, 126, 8),        # 8 batches, ceil(1001 / 8) = 126, the last 119
+    (350, 2, 175, 2),          # 350 // 100 = 3, down to 2 (no core idle for the third)
+    (250, 2, 125, 2),          # 2
+    (150, 2, 150, 1),          # 1 (< 2 cores: a second batch of 75 would not pay its start)
+    (7, 2, 7, 1),              # 0 -> at least one batch
+    (10_000, 3, 834, 12),      # min(100, 12) = 12; ceil(10000 / 12) = 834
+    (10_000, 64, 157, 64),     # min(100, 256) = 100, down to 64
+    (10_000, None, 500, 20),   # cluster: 10000 // 500 = 20
+    (10_000_000, None, 50_000, 200),  # cluster: capped at 200 batches
+    (499, None, 499, 1),       # cluster: below one batch's minimum
+])
+def test_default_batching_from_variants_and_cores(n_variants, cores, size, count):
+    assert default_batch_size(n_variants, cores) == size
+    assert n_batches(n_variants, size) == count
+
+
+def test_default_batching_refuses_nonsense():
+    with pytest.raises(ValueError, match="at least one variant"):
+        default_batch_size(0, 2)
+    with pytest.raises(ValueError, match="cores >= 1"):
+        default_batch_size(100, 0)
+
+
+def _fake_batch(rows):
+    """run_batch's rows for variants ``rows`` on two cycles (fuel = 10 x variant + cycle index)."""
+    return pd.DataFrame([{"variant": v, "cycle": c, "fuel_g": 10.0 * v + i} for v in rows
+                         for i, c in enumerate(("udds", "hwfet"))])
+
+
+@pytest.mark.parametrize("size", [1, 3, 4, 10])
+def test_gathered_batches_are_the_same_whatever_the_batching(size):
+    """Ten variants cut into batches of 1, 3, 4 or 10 (batch_rows, as study_batch cuts them) and gathered
+    in any order give one table, sorted by variant and cycle: the same CSV text as one batch of all."""
+    table = pd.DataFrame({"variant": np.arange(10)})
+    batches = [_fake_batch(batch_rows(table, b, size)["variant"]) for b in range(n_batches(10, size))]
+    got = gather_batches(batches[::-1], table).to_csv(index=False)
+    assert got == gather_batches([_fake_batch(range(10))], table).to_csv(index=False)
+    assert got.splitlines()[1:3] == ["0,hwfet,1.0", "0,udds,0.0"]
+
+
+def test_batches_of_another_batching_are_refused():
+    """Batch files left from another batch size: a variant twice, or one missing, is named."""
+    table = pd.DataFrame({"variant": np.arange(6)})
+    with pytest.raises(InputError, match="variant 2 twice on hwfet"):
+        gather_batches([_fake_batch([0, 1, 2]), _fake_batch([2, 3, 4, 5])], table, "s.yaml")
+    with pytest.raises(InputError, match="1 missing, the first 3"):
+        gather_batches([_fake_batch([0, 1, 2]), _fake_batch([4, 5])], table, "s.yaml")
 
 
 @pytest.mark.parametrize("text, pattern", [

@@ -1,6 +1,8 @@
 # Sweeps: studies/<study>.yaml -> batches of variants -> one table and a summary page.
 
-from simulate.study_file import n_batches, read_study  # noqa: E402  (light: read at parse time)
+import functools  # noqa: E402
+
+from simulate.study_file import default_batch_size, n_batches, read_study  # noqa: E402  (light: read at parse time)
 
 STUDIES = sorted(p.stem for p in Path("studies").glob("*.yaml"))
 SWEEP_CODE = ["simulate/__init__.py", "simulate/sweep.py", "simulate/study_file.py", "simulate/errors.py",
@@ -9,13 +11,36 @@ SWEEP_CODE = ["simulate/__init__.py", "simulate/sweep.py", "simulate/study_file.
               "simulate/audit.py", "simulate/audit_loop.py", "simulate/columns.py", "simulate/numba_startup.py"]
 
 
-def _study(name):
+@functools.lru_cache(maxsize=None)
+def _read(name, mtime_ns):
     return read_study(f"studies/{name}.yaml")
 
 
+def _study(name):
+    # the input functions ask once per job: a 10,000-variant table read 300 times cost seconds
+    return _read(name, Path(f"studies/{name}.yaml").stat().st_mtime_ns)
+
+
+def _cores():
+    """The cores the default batching divides a study among; None on a cluster executor.
+
+    A cluster's jobs each re-read this file (the job step, remote mode) with other `--cores` and
+    `--jobs` than the submitting process, so there the batching must not depend on either; a dry
+    run with `--jobs` (the SLURM profile's) shows the cluster's batches."""
+    if workflow.non_local_exec or workflow.remote_exec or (workflow.dryrun and workflow.nodes is not None):
+        return None
+    return workflow.cores
+
+
+def study_batch_size(name):
+    """Variants per batch: the study's `batch_size`, or simulate.study_file.default_batch_size's."""
+    settings, table = _study(name)
+    return settings["batch_size"] or default_batch_size(len(table), _cores())
+
+
 def study_batches(wildcards):
-    settings, table = _study(wildcards.study)
-    n = n_batches(len(table), settings["batch_size"])
+    _, table = _study(wildcards.study)
+    n = n_batches(len(table), study_batch_size(wildcards.study))
     return [f"reports/studies/{wildcards.study}/batches/{i:04d}.csv" for i in range(n)]
 
 
@@ -49,6 +74,8 @@ rule study_batch:
         csv="reports/studies/{study}/batches/{batch}.csv",
     params:
         batch=lambda w: int(w.batch),
+        # a params change reruns the batch: the same file name holds other variants at another size
+        batch_size=lambda w: study_batch_size(w.study),
     resources:
         runtime=30,
     log:
@@ -81,6 +108,8 @@ rule study_summary:
         code=code("simulate/study_file.py", "reporting/study.py", "reporting/templates/study.html.j2",
                   "reporting/traces.py", "reporting/static/traces.js", "reporting/static/uPlot.iife.min.js",
                   "reporting/static/uPlot.min.css", "reporting/templates/traces.html.j2", "workflow/scripts/study_summary.py"),
+    params:
+        batch_size=lambda w: study_batch_size(w.study),
     output:
         csv="reports/studies/{study}/results.csv",
         prov="reports/studies/{study}/results.csv.prov.json",

@@ -3,13 +3,13 @@
 from pipeline.provenance import write_text
 from pipeline.workflow import run
 from simulate import inputs
+from simulate.study_file import batch_rows
 from simulate.sweep import load_schedules, read_study, run_batch
 
 
 def main(smk):
     settings, table = read_study(smk.input.study)
-    size = settings["batch_size"]
-    batch = table.iloc[smk.params.batch * size:(smk.params.batch + 1) * size]
+    batch = batch_rows(table, smk.params.batch, smk.params.batch_size)  # the rule's size: the file's or the default
     setup, params, derived = inputs.load_vehicle(f"derived/{settings['vehicle']}")
     weights = sorted({tw if isinstance(tw, str) else next(iter(setup.test_weights)) for tw in batch["test_weight"]})
     models = {tw: derived.model(setup, tw, params) for tw in weights}
