@@ -129,7 +129,8 @@ def default_batch_size(n_variants: int, cores: int | None, *, min_batch: int = M
     Notes
     -----
     Each batch is one job, one process: it pays a start (the interpreter, the imports, numba's
-    cache, the derived inputs; about 1.5 s of CPU on a 2-core machine) before its runs (10-40 ms
+    cache, the derived inputs; about 1.0 s of CPU, and about 0.4 s more in Snakemake's own process,
+    measured on a 2-core machine: ``docs/studies.md``) before its runs (10-40 ms
     each, variants times cycles). With :math:`N` variants, :math:`P` cores and :math:`B` equal
     batches, the wall time is about :math:`\lceil B/P \rceil (t_0 + N c / B)`: fewer batches cost
     fewer starts, and a count that is not a whole number of rounds of the cores leaves cores idle
@@ -159,6 +160,14 @@ def default_batch_size(n_variants: int, cores: int | None, *, min_batch: int = M
         if n >= cores:
             n -= n % cores  # whole rounds of the cores
     return math.ceil(n_variants / max(1, n))
+
+
+def batch_size_of(settings: dict, n_variants: int, cores: int | None) -> int:
+    """Variants per batch of a study: its own ``batch_size`` when it sets one, else
+    :func:`default_batch_size` for ``n_variants`` on ``cores`` (None: a cluster executor)."""
+    if settings["batch_size"] is not None:
+        return settings["batch_size"]
+    return default_batch_size(n_variants, cores)
 
 
 def batch_rows(table: pd.DataFrame, batch: int, batch_size: int) -> pd.DataFrame:

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from simulate.errors import InputError
-from simulate.study_file import batch_rows, default_batch_size, gather_batches
+from simulate.study_file import batch_rows, batch_size_of, default_batch_size, gather_batches
 from simulate.sweep import n_batches, read_study, vary_model
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -35,9 +35,13 @@ def test_full_factorial_has_the_product_of_levels(tmp_path):
     assert settings["batch_size"] is None and n_batches(12, 5) == 3  # unset: the workflow chooses
 
 
-def test_an_explicit_batch_size_is_read(tmp_path):
+def test_an_explicit_batch_size_wins(tmp_path):
+    """batch_size: 7 is used whatever the variants and cores; left out, the default batching's
+    (10,000 variants on 2 cores: 1,250, the hand-worked case below)."""
     settings, _ = read_study(write(tmp_path, "vehicle: v\nbatch_size: 7\nfactors: {road_load_scale: [1]}\n"))
     assert settings["batch_size"] == 7
+    assert batch_size_of(settings, 10_000, 2) == batch_size_of(settings, 10_000, None) == 7
+    assert batch_size_of({**settings, "batch_size": None}, 10_000, 2) == 1_250
 
 
 @pytest.mark.parametrize("n_variants, cores, size, count", [
@@ -172,3 +176,29 @@ def test_unvaried_batch_equals_a_plain_run(base_model, cycles_mirror):
                     {"heavy": ["hwfet"]}, 0.742, "heavy")
     assert out.loc[0, "fuel_g"] == pytest.approx(fuel_plain, rel=1e-12)
     assert abs(out.loc[0, "energy_conservation_pct"] - 100) <= 0.01
+
+
+@pytest.mark.slow
+def test_a_study_gives_the_same_results_whatever_its_batching(example_study_page, cycles_mirror):
+    """The example study (batch_size 25: 54 variants in 3 batches) run again by the workflow with its
+    batch_size left out (the default on 2 cores: 54 // 100 = 0 -> one batch of 54) and with batch_size 7
+    (8 batches, the last of 5): the same results.csv, byte for byte."""
+    import re
+
+    work = example_study_page.parents[3]
+    spec = (work / "studies" / "example.yaml").read_text()
+    unset = re.sub(r"^batch_size:.*\n", "", spec, flags=re.M)
+    assert unset != spec
+    (work / "studies" / "example_unset.yaml").write_text(unset)
+    (work / "studies" / "example_by7.yaml").write_text(unset + "batch_size: 7\n")
+    exe = Path(sys.executable).with_name("snakemake")
+    r = subprocess.run([str(exe), "--cores", "2", "reports/studies/example_unset/results.csv",
+                        "reports/studies/example_by7/results.csv", "--config", f"cycles_mirror={cycles_mirror}"],
+                       cwd=work, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-4000:]
+    studies = work / "reports" / "studies"
+    assert [len(list((studies / s / "batches").glob("*.csv"))) for s in ("example", "example_unset", "example_by7")] \
+        == [3, 1, 8]
+    reference = (studies / "example" / "results.csv").read_bytes()
+    assert (studies / "example_unset" / "results.csv").read_bytes() == reference
+    assert (studies / "example_by7" / "results.csv").read_bytes() == reference

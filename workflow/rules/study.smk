@@ -2,7 +2,7 @@
 
 import functools  # noqa: E402
 
-from simulate.study_file import default_batch_size, n_batches, read_study  # noqa: E402  (light: read at parse time)
+from simulate.study_file import batch_size_of, n_batches, read_study  # noqa: E402  (light: read at parse time)
 
 STUDIES = sorted(p.stem for p in Path("studies").glob("*.yaml"))
 SWEEP_CODE = ["simulate/__init__.py", "simulate/sweep.py", "simulate/study_file.py", "simulate/errors.py",
@@ -35,7 +35,7 @@ def _cores():
 def study_batch_size(name):
     """Variants per batch: the study's `batch_size`, or simulate.study_file.default_batch_size's."""
     settings, table = _study(name)
-    return settings["batch_size"] or default_batch_size(len(table), _cores())
+    return batch_size_of(settings, len(table), _cores())
 
 
 def study_batches(wildcards):
