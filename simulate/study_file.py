@@ -95,9 +95,11 @@ def n_batches(n_variants: int, batch_size: int) -> int:
     return max(1, math.ceil(n_variants / batch_size))
 
 
-#: Fewest variants in a batch of a local run's default batching (see :func:`default_batch_size`).
-MIN_BATCH_VARIANTS = 100
-#: Most batches per core in a local run's default batching.
+#: Fewest variants in each batch of a local run's second and later rounds (see :func:`default_batch_size`).
+MIN_ROUND_BATCH_VARIANTS = 500
+#: Fewest variants in a batch at all: a smaller study runs as one batch.
+MIN_BATCH_VARIANTS = 50
+#: Most batches per core (rounds) in a local run's default batching.
 BATCHES_PER_CORE = 4
 #: Fewest variants in a batch of a cluster run's default batching.
 MIN_CLUSTER_BATCH_VARIANTS = 500
@@ -105,8 +107,8 @@ MIN_CLUSTER_BATCH_VARIANTS = 500
 MAX_BATCHES = 200
 
 
-def default_batch_size(n_variants: int, cores: int | None, *, min_batch: int = MIN_BATCH_VARIANTS,
-                       batches_per_core: int = BATCHES_PER_CORE,
+def default_batch_size(n_variants: int, cores: int | None, *, min_round_batch: int = MIN_ROUND_BATCH_VARIANTS,
+                       min_batch: int = MIN_BATCH_VARIANTS, batches_per_core: int = BATCHES_PER_CORE,
                        min_cluster_batch: int = MIN_CLUSTER_BATCH_VARIANTS,
                        max_batches: int = MAX_BATCHES) -> int:
     r"""Variants per batch for a study whose file sets no ``batch_size``.
@@ -118,7 +120,7 @@ def default_batch_size(n_variants: int, cores: int | None, *, min_batch: int = M
     cores : int or None
         Cores of a local run (Snakemake's ``--cores``) [-]; ``None`` on a cluster executor, where each
         batch is a job of its own and the number running at once is the scheduler's.
-    min_batch, batches_per_core, min_cluster_batch, max_batches : int
+    min_round_batch, min_batch, batches_per_core, min_cluster_batch, max_batches : int
         The rule's constants (module defaults) [-].
 
     Returns
@@ -128,38 +130,38 @@ def default_batch_size(n_variants: int, cores: int | None, *, min_batch: int = M
 
     Notes
     -----
-    Each batch is one job, one process: it pays a start (the interpreter, the imports, numba's
-    cache, the derived inputs; about 1.0 s of CPU, and about 0.4 s more in Snakemake's own process,
-    measured on a 2-core machine: ``docs/studies.md``) before its runs (10-40 ms
-    each, variants times cycles). With :math:`N` variants, :math:`P` cores and :math:`B` equal
-    batches, the wall time is about :math:`\lceil B/P \rceil (t_0 + N c / B)`: fewer batches cost
-    fewer starts, and a count that is not a whole number of rounds of the cores leaves cores idle
-    at the end. Locally, then,
+    Each batch is one job, one process: it pays a start :math:`t_0` (the interpreter, the imports,
+    numba's cache, the derived inputs: about 1.0 s of CPU, and about 0.4 s more in Snakemake's own
+    process, measured on a 2-core machine: ``docs/studies.md``) before its runs (10-40 ms each,
+    variants times cycles). With :math:`N` variants of cost :math:`c` each, :math:`P` cores and
+    :math:`B = rP` equal batches (:math:`r` rounds of the cores), the wall time is about
+    :math:`r t_0 + N c / P`: one batch per core takes the least, and a count that is not a whole
+    number of rounds leaves cores idle at the end. More rounds buy resilience (a core slowed by
+    other work, or holding the slower variants, is caught up by the others) at one start each, so
+    a round is added only while each batch keeps ``min_round_batch`` variants (the start then
+    costs at most about 6 % of a batch's runs over two cycles, 3 % over four):
 
-    .. math:: B = \min\left(\lfloor N / n_{min} \rfloor,\ k P,\ B_{max}\right), \quad
-              B \leftarrow P \lfloor B / P \rfloor \text{ when } B \ge P, \quad B \ge 1,
+    .. math:: r = \min\left(\max\left(1, \lfloor N / (P\,n_{round}) flooright),\ kight), \quad
+              B = \min\left(rP,\ \max(1, \lfloor N / n_{min} floor),\ B_{max}ight),
 
-    with :math:`n_{min}` = ``min_batch`` (a batch splits only when its halves' runs, in parallel,
-    save more wall time than a second start costs) and :math:`k` = ``batches_per_core`` (a few
-    rounds, so a core slowed by other work or holding the slower variants is caught up by the
-    others; each round costs one more start, under 2 % of a large study's runs). On a cluster
-    (``cores`` ``None``) the jobs queue, each paying the scheduler's latency as well, so batches
-    hold at least ``min_cluster_batch`` variants (about a minute of runs over four cycles, far
-    inside the rule's runtime) and at most ``max_batches`` are made. The size is
-    :math:`\lceil N / B \rceil`. The study's results do not depend on it
-    (``study_summary`` sorts the rows by variant and cycle).
+    with :math:`k` = ``batches_per_core`` and :math:`n_{min}` = ``min_batch`` (a study of fewer than
+    :math:`P n_{min}` variants runs in fewer batches than cores: seconds of runs, where another
+    start would cost as much as it saves). On a cluster (``cores`` ``None``) the jobs queue, each
+    paying the scheduler's latency as well, so :math:`B = \min(\max(1, \lfloor N / n_{cluster}
+    floor), B_{max})` with :math:`n_{cluster}` = ``min_cluster_batch`` (about a minute of runs
+    over four cycles, far inside the rule's runtime). The size is :math:`\lceil N / B ceil`. The
+    study's results do not depend on it (``study_summary`` sorts the rows by variant and cycle).
     """
     if n_variants < 1:
         raise ValueError(f"a study of at least one variant; found {n_variants}")
     if cores is None:
-        n = min(n_variants // min_cluster_batch, max_batches)
+        n = n_variants // min_cluster_batch
     else:
         if cores < 1:
             raise ValueError(f"cores >= 1; found {cores}")
-        n = min(n_variants // min_batch, batches_per_core * cores, max_batches)
-        if n >= cores:
-            n -= n % cores  # whole rounds of the cores
-    return math.ceil(n_variants / max(1, n))
+        rounds = min(max(1, n_variants // (cores * min_round_batch)), batches_per_core)
+        n = min(rounds * cores, n_variants // min_batch)
+    return math.ceil(n_variants / max(1, min(n, max_batches)))
 
 
 def batch_size_of(settings: dict, n_variants: int, cores: int | None) -> int:

@@ -45,16 +45,17 @@ def test_an_explicit_batch_size_wins(tmp_path):
 
 
 @pytest.mark.parametrize("n_variants, cores, size, count", [
-    # hand-worked: B = min(N // 100, 4 P, 200), down to a multiple of P when B >= P; size ceil(N / B)
-    (10_000, 2, 1_250, 8),     # min(100, 8) = 8: bench10000's hand-set batches
-    (2_000, 2, 250, 8),        # min(20, 8) = 8
-    (1_001, 2, 126, 8),        # 8 batches, ceil(1001 / 8) = 126, the last 119
-    (350, 2, 175, 2),          # 350 // 100 = 3, down to 2 (no core idle for the third)
-    (250, 2, 125, 2),          # 2
-    (150, 2, 150, 1),          # 1 (< 2 cores: a second batch of 75 would not pay its start)
-    (7, 2, 7, 1),              # 0 -> at least one batch
-    (10_000, 3, 834, 12),      # min(100, 12) = 12; ceil(10000 / 12) = 834
-    (10_000, 64, 157, 64),     # min(100, 256) = 100, down to 64
+    # hand-worked: r = min(max(1, N // (500 P)), 4) rounds; B = min(r P, max(1, N // 50), 200); size ceil(N / B)
+    (10_000, 2, 1_250, 8),     # r = min(10, 4) = 4: bench10000's hand-set 8 batches of 1,250
+    (3_000, 2, 500, 6),        # r = 3
+    (2_000, 2, 500, 4),        # r = 2
+    (1_001, 2, 501, 2),        # r = 1: one batch a core, ceil(1001 / 2) = 501
+    (350, 2, 175, 2),          # r = 1 (a round below 500 a batch, but one batch a core halves the wall time)
+    (100, 2, 50, 2),           # min(2, 100 // 50) = 2
+    (99, 2, 99, 1),            # min(2, 1) = 1: seconds of runs, a second start would cost what it saves
+    (7, 2, 7, 1),              # at least one batch
+    (10_000, 3, 834, 12),      # r = min(6, 4) = 4; ceil(10000 / 12) = 834
+    (10_000, 64, 157, 64),     # r = 1: one round of 64
     (10_000, None, 500, 20),   # cluster: 10000 // 500 = 20
     (10_000_000, None, 50_000, 200),  # cluster: capped at 200 batches
     (499, None, 499, 1),       # cluster: below one batch's minimum
@@ -181,7 +182,7 @@ def test_unvaried_batch_equals_a_plain_run(base_model, cycles_mirror):
 @pytest.mark.slow
 def test_a_study_gives_the_same_results_whatever_its_batching(example_study_page, cycles_mirror):
     """The example study (batch_size 25: 54 variants in 3 batches) run again by the workflow with its
-    batch_size left out (the default on 2 cores: 54 // 100 = 0 -> one batch of 54) and with batch_size 7
+    batch_size left out (the default on 2 cores: min(2, 54 // 50) = one batch of 54) and with batch_size 7
     (8 batches, the last of 5): the same results.csv, byte for byte."""
     import re
 
