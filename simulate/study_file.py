@@ -141,15 +141,15 @@ def default_batch_size(n_variants: int, cores: int | None, *, min_round_batch: i
     a round is added only while each batch keeps ``min_round_batch`` variants (the start then
     costs at most about 6 % of a batch's runs over two cycles, 3 % over four):
 
-    .. math:: r = \min\left(\max\left(1, \lfloor N / (P\,n_{round}) flooright),\ kight), \quad
-              B = \min\left(rP,\ \max(1, \lfloor N / n_{min} floor),\ B_{max}ight),
+    .. math:: r = \min\left(\max\left(1, \lfloor N / (P\,n_{round}) \rfloor\right),\ k\right), \quad
+              B = \min\left(rP,\ \max(1, \lfloor N / n_{min} \rfloor),\ B_{max}\right),
 
     with :math:`k` = ``batches_per_core`` and :math:`n_{min}` = ``min_batch`` (a study of fewer than
     :math:`P n_{min}` variants runs in fewer batches than cores: seconds of runs, where another
     start would cost as much as it saves). On a cluster (``cores`` ``None``) the jobs queue, each
     paying the scheduler's latency as well, so :math:`B = \min(\max(1, \lfloor N / n_{cluster}
-    floor), B_{max})` with :math:`n_{cluster}` = ``min_cluster_batch`` (about a minute of runs
-    over four cycles, far inside the rule's runtime). The size is :math:`\lceil N / B ceil`. The
+    \rfloor), B_{max})` with :math:`n_{cluster}` = ``min_cluster_batch`` (about a minute of runs
+    over four cycles, far inside the rule's runtime). The size is :math:`\lceil N / B \rceil`. The
     study's results do not depend on it (``study_summary`` sorts the rows by variant and cycle).
     """
     if n_variants < 1:
