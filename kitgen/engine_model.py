@@ -346,8 +346,8 @@ def wot_manifold_Pa(p: EngineParameters, speed_rpm):
     :math:`p_{nat}`; boost builds up to :math:`p_{wot}` at the spool-up speed :math:`N_T` (the
     peak-torque speed, where the boost-limited plateau starts):
 
-    .. math:: p_{man,wot}(N) = p_{nat} + (p_{wot} - p_{nat})\,
-              \mathrm{clip}\left(\frac{N - N_b}{N_T - N_b}, 0, 1\right)
+    .. math:: p_{man,wot}(N) = p_{nat} + (p_{wot} - p_{nat})\\,
+              \\mathrm{clip}\\left(\\frac{N - N_b}{N_T - N_b}, 0, 1\\right)
     """
     if p.boost_start_speed_rpm is None:
         return p.wot_manifold_Pa
