@@ -101,7 +101,8 @@ def part_arguments(part: str) -> list[tuple]:
         return [(core.initial_state, (model, p, opts, False, sched)),
                 (shift.decide_gear, (model, controller, 1, x, x, x, x, x)),
                 (core.record, (np.zeros((2, 2)), 0, step, applied, fuel, extra)),
-                (lk.interp1_row_near, (a2, a2, a1, 1, x, 1)), (lk.locate_near, (a1, 1, x, 1))]
+                (lk.interp1_row_near, (a2, a2, a1, 1, x, 1)), (lk.locate_near, (a1, 1, x, 1)),
+                (lk.same_grid, (a1, a1))]
     raise ValueError(f"no compile part {part!r}: one of {', '.join(PARTS)}")
 
 

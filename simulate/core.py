@@ -73,7 +73,7 @@ from simulate import converter, driver, engine, gearbox, ledger, lockup, shift, 
 from simulate import numba_startup  # noqa: F401  (numba's CPU target without its BLAS probe: see there)
 from simulate.constants import RPM_PER_RADPS
 from simulate.ledger import A_DOWN, A_UP, ACC_NAMES, N_ACC  # noqa: F401  (ACC_NAMES, N_ACC re-exported: results, sweep)
-from simulate.lookup import at, at2, at3, interp1_row_near, locate_near, slope
+from simulate.lookup import at, at2, at3, interp1_row_near, locate_near, same_grid, slope
 from simulate.params import STEP_S_RANGE
 from simulate.records import Applied, Feedback, Step, StepEnd
 from simulate.shift import initial_gear
@@ -336,6 +336,9 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     # each axis's last cell, walked from; an int64 from the start (a literal 0 had numba compile each
     # lookup twice, for the literal's type and for int64: half a second of the loop's compile)
     ie = jt = ic = i_lp = i_pp = j_pe = i_sp = j_sn = j_pn = i_en = j_et = np.int64(0)
+    # the transmission's tables share axes when measured on the same stand grid: a lookup on a
+    # grid equal bit for bit to another's returns its (i, f) exactly, so one serves both
+    spin_p_is_pump, spin_n_is_pump, eff_n_is_pump = same_grid(sp_p, pu_p), same_grid(sp_n, pu_n), same_grid(ef_n, pu_n)
     for k in range(n_steps):
         t = k * dt
         while ph < n_ph - 1 and t >= phase_bounds_s[ph + 1] - 1e-9:
@@ -401,12 +404,12 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
             w_in0 = s.ratio * v / r
             t_c, t_in = gearbox.input_torque_Nm(p, box, w_t, w_in0, t_tb, clutch.torque_Nm)
             n_in = w_in0 * RPM_PER_RADPS
-            i_sp, f_sp = locate_near(sp_p, sp_p.shape[0], lp, i_sp)
-            j_sn, f_sn = locate_near(sp_n, sp_n.shape[0], n_in, j_sn)
+            i_sp, f_sp = (i_pp, f_pp) if spin_p_is_pump else locate_near(sp_p, sp_p.shape[0], lp, i_sp)
             j_pn, f_pn = locate_near(pu_n, pu_n.shape[0], n_in, j_pn)  # at the pump's pressure cell found above
+            j_sn, f_sn = (j_pn, f_pn) if spin_n_is_pump else locate_near(sp_n, sp_n.shape[0], n_in, j_sn)
             t_spin = gearbox.gear_spin_loss_Nm(at3(sp, s.gear, i_sp, f_sp, j_sn, f_sn), at2(pu, i_pp, f_pp, j_pn, f_pn))
             t_g = t_in - t_spin
-            i_en, f_en = locate_near(ef_n, ef_n.shape[0], n_in, i_en)
+            i_en, f_en = (j_pn, f_pn) if eff_n_is_pump else locate_near(ef_n, ef_n.shape[0], n_in, i_en)
             j_et, f_et = locate_near(ef_t, ef_t.shape[0], abs(t_g), j_et)
             t_out, eff = gearbox.gear_output_Nm(t_g, at3(ef, s.gear, i_en, f_en, j_et, f_et), s.ratio)
             spin = t_spin

@@ -17,6 +17,8 @@ them inlined by numba and 13.6-15.3 s without (``docs/simulator.md``, "Speed").
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
 
@@ -70,6 +72,26 @@ def locate_near(grid, n, x, i):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def locate_spaced(grid, n, x):
+    """:func:`locate`, the cell guessed from the grid's mean spacing and walked to from there (:func:`locate_near`).
+
+    Notes
+    -----
+    On an evenly spaced grid the guess :math:`\\lfloor (n - 1)(x - g_0)/(g_{n-1} - g_0) \\rfloor` is the
+    cell or, by rounding, its neighbour, so the walk is a comparison or two where bisection takes
+    :math:`\\log_2 n` branches that cannot be predicted; on any other grid it is a starting cell like
+    any other. The answer is :func:`locate`'s for every ``x`` (the walk's, whatever the guess); a NaN
+    ``x`` starts from the last cell and walks down to cell 0, as bisection ends there.
+    """
+    if x <= grid[0]:
+        return 0, 0.0
+    if x >= grid[n - 1]:
+        return n - 2, 1.0
+    h = (x - grid[0]) / (grid[n - 1] - grid[0]) * (n - 1)
+    return locate_near(grid, n, x, int(h) if h < n - 2 else n - 2)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def locate_row_near(grid2, row, n, x, i):
     """:func:`locate_near` on row ``row`` of padded grids ``grid2`` (valid length ``n``), without a row view."""
     if x <= grid2[row, 0]:
@@ -83,6 +105,24 @@ def locate_row_near(grid2, row, n, x, i):
     while grid2[row, i + 1] <= x:
         i += 1
     return i, (x - grid2[row, i]) / (grid2[row, i + 1] - grid2[row, i])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def same_grid(a, b):
+    """Whether grids ``a`` and ``b`` are the same numbers bit for bit (length, values, signs of zeros).
+
+    Notes
+    -----
+    :func:`locate` and :func:`locate_near` read nothing of a grid but its values, so on two such
+    grids they return the same ``(i, f)`` for every query: one lookup then serves both (the
+    transmission's tables measured on common axes). NaN is never the same (a grid has none).
+    """
+    if a.shape[0] != b.shape[0]:
+        return False
+    for k in range(a.shape[0]):
+        if not (a[k] == b[k] and math.copysign(1.0, a[k]) == math.copysign(1.0, b[k])):
+            return False
+    return True
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)

@@ -33,7 +33,7 @@ from numba import njit
 
 from simulate.constants import CLOCK_TOL_S, MPH_TO_MPS, RPM_PER_RADPS
 from simulate.driver import driver_mass_kg, road_load_N
-from simulate.lookup import at, at2, interp1, interp1_row, locate
+from simulate.lookup import at, at2, interp1, interp1_row, locate_spaced
 from simulate.params import SHIFT_STRATEGIES
 
 #: codes of the strategies (``Scalars.shift_strategy_code``): their place in SHIFT_STRATEGIES
@@ -260,14 +260,14 @@ def gear_point(ratio, p, e_n, e_tmax, gear, speed_mps, engine_power_W):
     n = gear_engine_speed_rpm(ratio, p, gear, speed_mps)
     w = n / RPM_PER_RADPS
     tq = engine_power_W / w if w > 0.0 else (0.0 if engine_power_W <= 0.0 else math.inf)
-    i_n, f_n = locate(e_n, e_n.shape[0], n)
+    i_n, f_n = locate_spaced(e_n, e_n.shape[0], n)
     return n, tq, at(e_tmax, i_n, f_n), i_n, f_n
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def gear_fuel(e_t, e_fuel, i_n, f_n, torque_Nm):
     """Map fuel [g/s] at the engine-speed cell ``(i_n, f_n)`` of :func:`gear_point` and ``torque_Nm``."""
-    j_t, f_t = locate(e_t, e_t.shape[0], torque_Nm)
+    j_t, f_t = locate_spaced(e_t, e_t.shape[0], torque_Nm)
     return at2(e_fuel, i_n, f_n, j_t, f_t)
 
 
