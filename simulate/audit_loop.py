@@ -1,6 +1,6 @@
 """The audit's per-step checks, run inside the step loop on what the step applied.
 
-:func:`check_step` runs inside :func:`simulate.core.loop` once an audited step, after the
+:func:`check_step` is called by :func:`simulate.core.run` once a step, after the
 ledger (:func:`simulate.ledger.audit_step`) has booked it, with the states at the
 step's two ends and the torques and forces the step applied. It adds to its own
 per-phase sums (``CHK_NAMES``), never reading the ledger:
@@ -273,7 +273,9 @@ def invariants(chk, ph, p, step, end, applied, fuel, curves, jump):
     _count(chk, ph, 11, p_t - p_i > tol * (abs(p_i) + abs(p_t)) + 1e-9, p_t - p_i, 4)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+# a call, not inlined (a third off the compile); without numba's reference counting (``_nrt=False``:
+# it allocates nothing), since counting the arrays it is passed cost two atomic updates each, every step
+@njit(cache=True, error_model="numpy", _nrt=False)
 def check_step(chk, prev, ph, p, ref, step, end, applied, fuel):
     """Add one step's checks to segment ``ph`` of ``chk`` and remember its end speeds in ``prev``.
 
@@ -302,10 +304,11 @@ def check_step(chk, prev, ph, p, ref, step, end, applied, fuel):
 
     Notes
     -----
-    Inlined into the loop, which is compiled without reference counting
-    (:func:`simulate.core.loop`), so its seven arrays cost no atomic update. As a real call it
-    took a third more of an audited step: the loop's live values saved around it and the
-    records passed as some fifty arguments (``docs/simulator.md``, "Speed").
+    A real call, not inlined: the loop's own arithmetic stays free of the checks'
+    register pressure, and the call costs less than the record of every step it replaces.
+    Compiled without reference counting (``_nrt=False``): numba otherwise takes a reference
+    to each array argument on entry and drops it on return, an atomic update each, which
+    was a third of an audited run's time (``tests/test_refcounts.py``).
     """
     ref_n, ref_t, ref_fuel, ref_tmax, ref_tmot = ref
     dt, w_e, w_e1 = p.step_s, step.engine_radps, end.engine_radps

@@ -57,11 +57,10 @@ def compile_core() -> str:
     return str(core.loop.signatures[-1])
 
 
-#: the loop's callees that are real calls, and what the runs call before it, compiled apart in two
-#: groups side by side (rule simulator_compile_part), before the loop itself: the audit's state and
-#: the run's allocation and driver's view; the run's start, the shift controller's decisions and the
-#: trace's rows; and, split between the two, the table lookups the loop calls (``simulate.lookup``).
-#: The audit's checks (``check_step``) are inlined into the loop and compiled with it.
+#: the loop's callees that are real calls, compiled apart in two groups side by side (rule
+#: simulator_compile_part), before the loop itself: the audit's checks (``check_step``) and the
+#: run's allocation; the run's start, the shift controller's decisions and the trace's rows; and,
+#: split between the two, the table lookups the loop calls (``simulate.lookup``)
 PARTS = ("audit", "gears")
 
 
@@ -80,7 +79,7 @@ def part_arguments(part: str) -> list[tuple]:
         those :func:`simulate.core.loop` passes: ``tests/test_compiled.py`` checks that
         compiling the loop after these adds no second specialisation of any of them.
     """
-    from simulate import audit_loop, core, driver, shift
+    from simulate import audit_loop, core, shift
     from simulate import lookup as lk
 
     model, sched, _, phase_bounds_s, opts = example_arguments()
@@ -88,17 +87,22 @@ def part_arguments(part: str) -> list[tuple]:
     a1, a2, a3 = np.zeros(2), np.zeros((2, 2)), np.zeros((2, 2, 2))
     step, end, applied, fuel = example_records()
     if part == "audit":
+        chk, prev = audit_loop.new_state(phase_bounds_s.shape[0] - 1)
+        p_audit = audit_loop.AuditScalars(*(getattr(p, f) for f in audit_loop.AuditScalars._fields))
+        # chk, prev, segment, scalars, engine.nc, and the step's records
+        check = (chk, prev, 0, p_audit, core._NO_REFERENCE, step, end, applied, fuel)
         # and the table lookups the loop itself calls, half here and half in "gears"
-        return [(audit_loop.new_state, (1,)), (audit_loop.audit_scalars, (p,)),
-                (core.allocate, (x, phase_bounds_s, opts)), (driver.driver_view_mps, (sched, x)),
-                (lk.at3, (a3, 1, 1, x, 1, x)), (lk.slope, (a1, a1, 1, x)), (lk.same_grid, (a1, a1))]
+        return [(audit_loop.new_state, (1,)), (audit_loop.audit_scalars, (p,)), (audit_loop.check_step, check),
+                (core.allocate, (x, phase_bounds_s, opts)),
+                (lk.at3, (a3, 1, 1, x, 1, x)), (lk.slope, (a1, a1, 1, x))]
     if part == "gears":
         extra = core.TraceExtra(x, x, x, x, x, x, x, x, True)
         controller = shift.ControllerState(x, x, x)
-        return [(core.initial_state, (model, p, opts, False)),
+        return [(core.initial_state, (model, p, opts, False, sched)),
                 (shift.decide_gear, (model, controller, 1, x, x, x, x, x)),
                 (core.record, (np.zeros((2, 2)), 0, step, applied, fuel, extra)),
-                (lk.interp1_row_near, (a2, a2, a1, 1, x, 1)), (lk.locate_near, (a1, 1, x, 1))]
+                (lk.interp1_row_near, (a2, a2, a1, 1, x, 1)), (lk.locate_near, (a1, 1, x, 1)),
+                (lk.same_grid, (a1, a1))]
     raise ValueError(f"no compile part {part!r}: one of {', '.join(PARTS)}")
 
 
@@ -139,5 +143,4 @@ def loop_arguments(model, sched, sched_dt, phase_bounds_s, opts) -> tuple:
     from simulate import audit_loop, core
 
     chk, prev = audit_loop.new_state(phase_bounds_s.shape[0] - 1)
-    acc, trace, view = core._buffers(model, sched, phase_bounds_s, opts)
-    return model, sched, sched_dt, phase_bounds_s, opts, core._NO_REFERENCE, chk, prev, False, view, acc, trace
+    return model, sched, sched_dt, phase_bounds_s, opts, core._NO_REFERENCE, chk, prev, False

@@ -202,10 +202,7 @@ def record(trace, row, step, applied, fuel, extra):
 @njit(cache=True, error_model="numpy")
 def allocate(dt, phase_bounds_s, opts):
     """Steps, phases, trace interval and the zeroed ledger and trace of a run; refuses a step
-    outside ``STEP_S_RANGE`` (a step set directly in the scalars, past the setting's own check).
-
-    Called by :func:`run` and :func:`run_audited` before the loop, which allocates nothing
-    (it is compiled without reference counting: :func:`loop`)."""
+    outside ``STEP_S_RANGE`` (a step set directly in the scalars, past the setting's own check)."""
     if not (STEP_MIN_S <= dt <= STEP_MAX_S):
         raise ValueError(STEP_REFUSED)
     n_steps = int(round(phase_bounds_s[phase_bounds_s.shape[0] - 1] / dt))
@@ -216,9 +213,10 @@ def allocate(dt, phase_bounds_s, opts):
 
 
 @njit(cache=True, error_model="numpy")
-def initial_state(m, p, opts, neutral):
+def initial_state(m, p, opts, neutral, sched):
     """Speed [m/s], gear, its overall ratio, turbine and engine speeds [rad/s] at the start of a run
-    (the engine at idle or at the turbine's speed, whichever is higher).
+    (the engine at idle or at the turbine's speed, whichever is higher), and the schedule as the
+    driver steers by it (:func:`simulate.driver.driver_view_mps`) [m/s].
 
     Parameters
     ----------
@@ -230,12 +228,15 @@ def initial_state(m, p, opts, neutral):
         Run options (:func:`default_options`: start speed, gear).
     neutral : bool
         The run in neutral.
+    sched : ndarray
+        The schedule [m/s].
     """
     v = opts[O_V0]
     gear = initial_gear(m, p, v, int(opts[O_GEAR0]), neutral)
     G = m.ratio[gear]
     w_t = 0.0 if neutral else G * v / p.rolling_radius_m
-    return v, gear, G, w_t, max(p.idle_speed_rpm / RPM_PER_RADPS, w_t)
+    view = driver.driver_view_mps(sched, p.driver_speed_band_mps)
+    return v, gear, G, w_t, max(p.idle_speed_rpm / RPM_PER_RADPS, w_t), view
 
 
 #: the engine.nc reference of an unaudited run (never read: one compiled loop serves both)
@@ -259,8 +260,7 @@ def run(m, sched, sched_dt, phase_bounds_s, opts):
         Run options (:func:`default_options`).
     """
     chk, prev = al.new_state(phase_bounds_s.shape[0] - 1)
-    acc, trace, view = _buffers(m, sched, phase_bounds_s, opts)
-    loop(m, sched, sched_dt, phase_bounds_s, opts, _NO_REFERENCE, chk, prev, False, view, acc, trace)
+    acc, trace = loop(m, sched, sched_dt, phase_bounds_s, opts, _NO_REFERENCE, chk, prev, False)
     return acc, trace
 
 
@@ -281,20 +281,12 @@ def run_audited(m, reference, sched, sched_dt, phase_bounds_s, opts):
     arrays); returns ``(acc, trace, chk)``, ``chk`` the per-segment sums ``audit_loop.CHK_NAMES``.
     """
     chk, prev = al.new_state(phase_bounds_s.shape[0] - 1)
-    acc, trace, view = _buffers(m, sched, phase_bounds_s, opts)
-    loop(m, sched, sched_dt, phase_bounds_s, opts, reference, chk, prev, True, view, acc, trace)
+    acc, trace = loop(m, sched, sched_dt, phase_bounds_s, opts, reference, chk, prev, True)
     return acc, trace, chk
 
 
-def _buffers(m, sched, phase_bounds_s, opts):
-    """The zeroed ledger and trace of a run (:func:`allocate`) and the schedule as the driver steers
-    by it (:func:`simulate.driver.driver_view_mps`) [m/s]: the arrays :func:`loop` fills and reads."""
-    _, _, _, acc, trace = allocate(m.scalars.step_s, phase_bounds_s, opts)
-    return acc, trace, driver.driver_view_mps(sched, m.scalars.driver_speed_band_mps)
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited, view, acc, trace):
+@njit(cache=True, error_model="numpy")
+def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     """Simulate one run: one pass through the car every step (driver, shift controller, engine,
     converter, lockup clutch, gearbox, vehicle, ledger, audit).
 
@@ -316,31 +308,23 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited, view
         The audit's per-segment sums and its previous-step state (:func:`simulate.audit_loop.new_state`).
     audited : bool
         Check every step (:func:`simulate.audit_loop.check_step`).
-    view : ndarray
-        The schedule as the driver steers by it (:func:`simulate.driver.driver_view_mps`) [m/s].
-    acc : ndarray, shape (n_phases, N_ACC)
-        Per-phase sums, columns ``ACC_NAMES``, zeroed (:func:`allocate`); filled here.
-    trace : ndarray, shape (n_records, N_TRACE)
-        Columns ``TRACE_NAMES``, every ``opts[O_TRACE_EVERY]`` steps (:func:`allocate`); filled here.
 
-    Notes
-    -----
-    Compiled without numba's reference counting (``_nrt=False``): the loop allocates nothing (its
-    arrays come from :func:`run` and :func:`run_audited`), so no array it reads, or hands to a
-    component or to the audit's checks (inlined, :func:`simulate.audit_loop.check_step`), is
-    counted; with counting, an array passed to an inlined function whose body branches cost an
-    atomic update a step, and one passed to a real call two.
+    Returns
+    -------
+    acc : ndarray, shape (n_phases, N_ACC)
+        Per-phase sums, columns ``ACC_NAMES``.
+    trace : ndarray, shape (n_records, N_TRACE)
+        Columns ``TRACE_NAMES``, every ``opts[O_TRACE_EVERY]`` steps.
     """
     p = m.scalars  # the model's arrays as locals: a named-tuple field read in the loop costs a refcount update
     e_n, e_t, e_fuel, e_tmax, e_tmot, ratio = m.e_n, m.e_t, m.e_fuel, m.e_tmax, m.e_tmot, m.ratio
     ef_n, ef_t, ef, sp_p, sp_n, sp, pu_p, pu_n, pu = m.ef_n, m.ef_t, m.ef, m.sp_p, m.sp_n, m.sp, m.pu_p, m.pu_n, m.pu
     c_sr, c_k, c_tr, lp_t, lp_p, lp_len = m.c_sr, m.c_k, m.c_tr, m.lp_t, m.lp_p, m.lp_len
     dt, r = p.step_s, p.rolling_radius_m
-    n_steps = int(round(phase_bounds_s[phase_bounds_s.shape[0] - 1] / dt))  # as allocate() counts them
-    n_ph, every = phase_bounds_s.shape[0] - 1, int(opts[O_TRACE_EVERY])
+    n_steps, n_ph, every, acc, trace = allocate(dt, phase_bounds_s, opts)
     brakes_on, neutral, wot_start = opts[O_BRAKES] > 0.5, opts[O_NEUTRAL] > 0.5, opts[O_WOT]
     # ---- the car's states: speeds, and each component's own record
-    v, gear, G, w_t, w_e = initial_state(m, p, opts, neutral)
+    v, gear, G, w_t, w_e, view = initial_state(m, p, opts, neutral, sched)
     drv, ctl, eng = driver.DriverState(0.0, 0.0), shift.initial_controller(p), engine.initial_state()
     lu, box = lockup.initial_state(), gearbox.initial_state(gear, G, neutral)
     last = Feedback(gear_efficiency=0.95, spin_Nm=0.0, torque_ratio=1.0, pump_Nm=0.0, wheel_force_N=0.0,
@@ -453,7 +437,7 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited, view
                         accel_mps2=a1, engine_radps=w_e)
         v, w_e, w_t = v1, w_e1, w_t1
         box, ctl = gearbox.advance(p, box), shift.advance(p, ctl)  # time in gear counted from the shift decision
-    return n_steps
+    return acc, trace
 
 
 #: the package's sources the compiled loop depends on (its callees, their constants and records)

@@ -2,14 +2,13 @@
 
 numba takes a reference to every array a compiled function is passed, on entry, and
 drops it on return: two atomic updates per array per call, which its pruning pass
-removes only in short straight-line bodies, and likewise for every array handed to an
-inlined function whose body branches. The step loop itself (:func:`simulate.core.loop`,
-into which the audit's checks, :func:`simulate.audit_loop.check_step`, are inlined) and
-the shift controller's decision (:func:`simulate.shift.decide_gear` and
-:func:`simulate.shift.choose_gear`, every decision, eleven arrays) are compiled without
-reference counting, which they can be because they allocate nothing (the runs allocate the
-loop's arrays before it). Those updates were a third of an audited run's time and a tenth of
-an unaudited one's.
+removes only in short straight-line bodies. Three calls of the loop have long bodies:
+the audit's checks (:func:`simulate.audit_loop.check_step`, every step of an audited
+run, five arrays of engine.nc and its two sums) and the shift controller's decision
+(:func:`simulate.shift.decide_gear` and :func:`simulate.shift.choose_gear`, every
+decision, eleven arrays). Those updates were a third of an audited run's time and a
+tenth of an unaudited one's; the three are compiled without reference counting, which
+they can be because they allocate nothing.
 
 What is checked, on the LLVM IR of each function compiled afresh from its source with
 its own options: no call of ``NRT_incref`` or ``NRT_decref``; and, so that the check can
@@ -21,6 +20,7 @@ from __future__ import annotations
 import numba
 import pytest
 
+from simulate import audit_loop as al
 from simulate import compiled, core, shift
 
 REFCOUNT_CALLS = ("@NRT_incref", "@NRT_decref")
@@ -54,12 +54,15 @@ def _decide_gear_args():
     return (m, shift.ControllerState(1e3, 0.0, 1.0), 0, 5.0, 1e4, 100.0, 90.0, 99.0)
 
 
-def _loop_args():
-    return compiled.loop_arguments(*compiled.example_arguments())
+def _check_step_args():
+    m = _model()
+    chk, prev = al.new_state(1)
+    step, end, applied, fuel = compiled.example_records()
+    return (chk, prev, 0, al.audit_scalars(m.scalars), core._NO_REFERENCE, step, end, applied, fuel)
 
 
 CASES = {
-    "loop": (core.loop, _loop_args),
+    "check_step": (al.check_step, _check_step_args),
     "choose_gear": (shift.choose_gear, _choose_gear_args),
     "decide_gear": (shift.decide_gear, _decide_gear_args),
 }
@@ -72,7 +75,7 @@ def test_the_call_updates_no_reference_count(name):
     assert _calls(_ir(dispatcher, args())) == []
 
 
-@pytest.mark.parametrize("name", ["loop", "choose_gear"])
+@pytest.mark.parametrize("name", ["check_step", "choose_gear"])
 def test_with_reference_counting_the_same_function_does_update_them(name):
     """The probe sees the updates where numba makes them (the check above can fail)."""
     dispatcher, args = CASES[name]
