@@ -329,15 +329,12 @@ def loop(m, sched, sched_dt, phase_bounds_s, opts, ref, chk, prev, audited):
     lu, box = lockup.initial_state(), gearbox.initial_state(gear, G, neutral)
     last = Feedback(gear_efficiency=0.95, spin_Nm=0.0, torque_ratio=1.0, pump_Nm=0.0, wheel_force_N=0.0,
                     accel_mps2=0.0, engine_radps=w_e)
-    cum_fuel = dist = 0.0
-    ph = 0
+    cum_fuel, dist, ph = 0.0, 0.0, 0
     tgt1 = drv1 = target_mps(sched, sched_dt, 0.0)  # the view's ends are the schedule's
     p_audit = al.audit_scalars(p)
-    # each axis's last cell, walked from; an int64 from the start (a literal 0 had numba compile each
-    # lookup twice, for the literal's type and for int64: half a second of the loop's compile)
+    # each axis's last cell, walked from (tables on axes equal bit for bit share one: lookup.same_grid); an
+    # int64 from the start (a literal 0 had numba compile each lookup twice: half a second of compile)
     ie = jt = ic = i_lp = i_pp = j_pe = i_sp = j_sn = j_pn = i_en = j_et = np.int64(0)
-    # the transmission's tables share axes when measured on the same stand grid: a lookup on a
-    # grid equal bit for bit to another's returns its (i, f) exactly, so one serves both
     spin_p_is_pump, spin_n_is_pump, eff_n_is_pump = same_grid(sp_p, pu_p), same_grid(sp_n, pu_n), same_grid(ef_n, pu_n)
     for k in range(n_steps):
         t = k * dt

@@ -5,7 +5,10 @@ grid is held at the end value (no extrapolation). A lookup allocates nothing:
 :func:`locate` finds the cell by bisection; :func:`locate_near` and
 :func:`locate_row_near` walk to it from a cell the caller remembers (the step
 loop's operating points move a cell or less a step, so the walk is a
-comparison or two) and return exactly what :func:`locate` returns.
+comparison or two) and return exactly what :func:`locate` returns; :func:`locate_spaced`
+walks from the cell an evenly spaced grid's spacing gives (the shift decision's lookups, which
+have no last cell), and :func:`same_grid` tells when two tables' axes are equal bit for bit, so
+that one lookup serves both.
 
 Each is a plain compiled function, not inlined by numba (``inline="always"``) and
 compiled without reference counting (``_nrt=False``: it allocates nothing). LLVM
