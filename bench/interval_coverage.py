@@ -132,17 +132,8 @@ def coverage_table(rows: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 9)), help="generator noise seeds")
-    ap.add_argument("--replicates", type=int, default=100, help="joint replicates per seed")
-    ap.add_argument("--resample-seed", type=int, default=DEFAULTS.uncertainty.seed)
-    ap.add_argument("--method-replicates", type=int, default=0,
-                    help="replicates of the method's parametric bootstrap per seed (0: the input interval only)")
-    ap.add_argument("--cycles-mirror", type=Path, default=ROOT.parent.parent / "shared" / "data" / "cycles")
-    ap.add_argument("--out", type=Path, default=None, help="write the per-(seed, phase) table here (CSV)")
-    args = ap.parse_args(argv)
-    t0 = time.perf_counter()
+def run_seeds(args: argparse.Namespace) -> pd.DataFrame:
+    """The per-(seed, phase) coverage table of ``args.seeds``, kept in ``args.out`` as each seed finishes."""
     parts = []
     with tempfile.TemporaryDirectory(prefix="coverage-") as tmp:
         for s in args.seeds:
@@ -152,7 +143,31 @@ def main(argv: Sequence[str] | None = None) -> int:
                 args.out.parent.mkdir(parents=True, exist_ok=True)
                 coverage_table(pd.concat(parts, ignore_index=True)).to_csv(args.out, index=False,
                                                                            float_format="%.6g")
-    table = coverage_table(pd.concat(parts, ignore_index=True))
+    return coverage_table(pd.concat(parts, ignore_index=True))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 9)), help="generator noise seeds")
+    ap.add_argument("--replicates", type=int, default=100, help="joint replicates per seed")
+    ap.add_argument("--resample-seed", type=int, default=DEFAULTS.uncertainty.seed)
+    ap.add_argument("--method-replicates", type=int, default=0,
+                    help="replicates of the method's parametric bootstrap per seed (0: the input interval only)")
+    ap.add_argument("--cycles-mirror", type=Path, default=ROOT.parent.parent / "shared" / "data" / "cycles")
+    ap.add_argument("--out", type=Path, default=None, help="write the per-(seed, phase) table here (CSV)")
+    ap.add_argument("--tables", type=Path, nargs="+", default=None,
+                    help="summarise per-(seed, phase) tables written by earlier runs (--out) instead of running: "
+                         "a study split over processes by seed, e.g. one per core")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    if args.tables is not None:
+        table = pd.concat([pd.read_csv(p) for p in args.tables], ignore_index=True)
+        repeated = table.duplicated(["noise_seed", *KEY])
+        if repeated.any():
+            raise SystemExit(f"the tables repeat (seed, phase) pairs: {table.loc[repeated, ['noise_seed', *KEY]]}")
+        args.seeds = sorted(table["noise_seed"].unique().tolist())
+    else:
+        table = run_seeds(args)
     n, k = len(table), int(table["covered"].sum())
     kb = int(table["covered_basic"].sum())
     print(table.to_string(index=False, float_format=lambda x: f"{x:.3f}"))
