@@ -71,10 +71,19 @@ bench-uncertainty: $(BIN)/.installed
 SEEDS ?= 1 2 3 4 5 6 7 8
 COVERAGE_REPLICATES ?= 100
 COVERAGE_METHOD_REPLICATES ?= 20
+# the seeds split over COVERAGE_JOBS processes (round robin, one table each), then one summary of them all
+COVERAGE_JOBS ?= $(shell nproc 2>/dev/null || echo 1)
 coverage: $(BIN)/.installed
-	$(BIN)/python bench/interval_coverage.py --seeds $(SEEDS) --replicates $(COVERAGE_REPLICATES) \
-	  --method-replicates $(COVERAGE_METHOD_REPLICATES) \
-	  $(if $(CYCLES_MIRROR),--cycles-mirror $(CYCLES_MIRROR),) --out reports/coverage/synth8.csv
+	@mkdir -p reports/coverage && rm -f reports/coverage/part-*.csv
+	@seeds=($(SEEDS)); pids=(); for j in $$(seq 0 $$(($(COVERAGE_JOBS) - 1))); do \
+	  mine=(); for i in "$${!seeds[@]}"; do [ $$((i % $(COVERAGE_JOBS))) -eq $$j ] && mine+=("$${seeds[$$i]}"); done; \
+	  [ $${#mine[@]} -eq 0 ] && continue; \
+	  $(BIN)/python bench/interval_coverage.py --seeds "$${mine[@]}" --replicates $(COVERAGE_REPLICATES) \
+	    --method-replicates $(COVERAGE_METHOD_REPLICATES) $(if $(CYCLES_MIRROR),--cycles-mirror $(CYCLES_MIRROR),) \
+	    --out reports/coverage/part-$$j.csv > reports/coverage/part-$$j.log 2>&1 & pids+=($$!); \
+	done; status=0; for p in "$${pids[@]}"; do wait $$p || status=1; done; \
+	[ $$status -eq 0 ] || { echo "a coverage process failed; see reports/coverage/part-*.log"; exit 1; }
+	$(BIN)/python bench/interval_coverage.py --tables reports/coverage/part-*.csv --out reports/coverage/synth8.csv
 
 # Does the kit validation refuse synth8 (and its gearbox variants) for test-cell noise alone? (about 1 s a seed)
 NOISE_SEEDS ?= 200

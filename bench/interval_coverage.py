@@ -14,7 +14,7 @@ whether it does, the nominal's error against the truth and the interval's half
 width, so an under-coverage can be traced to a bias the resampling does not see.
 
     python bench/interval_coverage.py --seeds 1 2 3 4 5 6 7 8 --replicates 100 --out reports/coverage.csv
-    make coverage
+    make coverage            (the seeds split over COVERAGE_JOBS processes, then summarised with --tables)
 
 References
 ----------
@@ -166,23 +166,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         if repeated.any():
             raise SystemExit(f"the tables repeat (seed, phase) pairs: {table.loc[repeated, ['noise_seed', *KEY]]}")
         args.seeds = sorted(table["noise_seed"].unique().tolist())
+        if args.out is not None:  # the parts as one table
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            table.sort_values(["noise_seed"], kind="stable").to_csv(args.out, index=False, float_format="%.6g")
     else:
         table = run_seeds(args)
     n, k = len(table), int(table["covered"].sum())
     kb = int(table["covered_basic"].sum())
     print(table.to_string(index=False, float_format=lambda x: f"{x:.3f}"))
-    print(f"\nseeds {args.seeds}, {args.replicates} replicates each, {n} (seed, phase) pairs: "
+    each = "replicates as in the runs that wrote the tables" if args.tables else f"{args.replicates} replicates each"
+    print(f"\nseeds {args.seeds}, {each}, {n} (seed, phase) pairs: "
           f"the 95 % percentile interval covers the truth's mpg in {k} ({100 * k / n:.1f} %), "
           f"the basic interval in {kb} ({100 * kb / n:.1f} %); "
           f"median |nominal error| {table['nominal_error_pct'].abs().median():.3f} %, "
           f"median half width {table['half_width_pct'].median():.3f} % ({time.perf_counter() - t0:.0f} s)")
-    if args.method_replicates:
+    with_method = table["u_method_pct"].notna().all() if args.tables else args.method_replicates
+    if with_method:
         for name, what in (("input", "input alone (nominal ± k u_input)"), ("method", "method alone (± k u_method)"),
                            ("pred", "prediction interval (± k sqrt(u_input² + u_method²))")):
             c = int(table[f"covered_{name}"].sum())
             print(f"{what}: covers {c} of {n} ({100 * c / n:.1f} %), mean half width "
                   f"{table[f'half_width_{name}_pct'].mean():.3f} %")
-        print(f"(k = {val.K_95:g}; {args.method_replicates} method replicates per seed)")
+        reps = "method replicates as run" if args.tables else f"{args.method_replicates} method replicates per seed"
+        print(f"(k = {val.K_95:g}; {reps})")
     by_phase = table.groupby(["cycle", "phase"]).agg(covered=("covered", "mean"),
                                                      covered_basic=("covered_basic", "mean"),
                                                      error_pct=("nominal_error_pct", "mean"),
