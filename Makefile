@@ -32,8 +32,11 @@ $(BIN)/.installed: pyproject.toml
 report: $(BIN)/.installed
 	$(BIN)/snakemake reports/$(VEHICLE).html $(SNAKE_CONFIG)
 
+# the tests on TEST_WORKERS processes (pytest-xdist; auto: one per core); a test's group, set in
+# tests/conftest.py, keeps the tests that share a built project on one worker. TEST_WORKERS=0: one process
+TEST_WORKERS ?= auto
 test: $(BIN)/.installed
-	CYCLES_MIRROR=$(CYCLES_MIRROR) $(BIN)/python -m pytest -q
+	CYCLES_MIRROR=$(CYCLES_MIRROR) $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 check: $(BIN)/.installed
 	$(BIN)/python -m pipeline check $(VEHICLE)

@@ -72,3 +72,37 @@ def synth(tmp_path_factory):
     ctx = unc.derivation_context(DEFAULTS, kit)
     nominal = unc.derive_nominal(kit, tmp_path_factory.mktemp("nominal"), ctx)
     return kit, ctx, nominal
+
+
+#: session fixtures that build something expensive; their users share one pytest-xdist worker
+SHARED_BUILDS = {"malibu_report": "malibu_report", "example_study_page": "malibu_report", "synth": "synth"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Groups for ``pytest -n N --dist loadgroup`` (make test): each test runs on the worker of its group,
+    so a fixture that builds a project is built once, not once per worker.
+
+    The users of a shared session build (``SHARED_BUILDS``) form one group each; a test of
+    ``test_synthetic_e2e`` joins the group of its kit (the module fixture ``project`` builds one kit per
+    parameter); any other test joins its module's group, for the module-scoped fixtures. Without xdist
+    the marks do nothing.
+
+    The groups with the most tests marked ``slow`` are put first (a stable sort), so the two workers
+    start on the long groups and the short ones fill in at the end, not the other way round.
+    """
+    groups = {}
+    for item in items:
+        names = set(getattr(item, "fixturenames", ()))
+        shared = sorted({SHARED_BUILDS[n] for n in names & SHARED_BUILDS.keys()})
+        if shared:
+            group = shared[0]
+        elif item.module.__name__ == "test_synthetic_e2e" and hasattr(item, "callspec"):
+            group = f"test_synthetic_e2e[{item.callspec.params['project']}]"
+        else:
+            group = item.module.__name__
+        item.add_marker(pytest.mark.xdist_group(group))
+        groups[item.nodeid] = group
+    slow = {}
+    for item in items:
+        slow[groups[item.nodeid]] = slow.get(groups[item.nodeid], 0) + (item.get_closest_marker("slow") is not None)
+    items.sort(key=lambda item: -slow[groups[item.nodeid]])
