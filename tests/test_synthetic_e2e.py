@@ -325,6 +325,53 @@ def test_derive_nominal_equals_the_workflow(project, tmp_path):
     assert _json(out / "simulation.json") == _json(built / "simulation.json")
 
 
+#: the file each method bootstrap's derivation rederives (pipeline.uncertainty.resampling.derive_set)
+METHOD_OUTPUT = {"engine_map": "engine.nc", "torque_converter": "torque_converter.nc",
+                 "transmission": "transmission.nc", "line_pressure": "parts/line_pressure.json",
+                 "road_load": "parts/road_load.json"}
+
+
+def test_every_uncertainty_part_rederives_the_kits_gears(project, tmp_path):
+    """On every kit (5, 8 and 10 gears): one joint replicate of the input resampling and one replicate of
+    each derivation's method bootstrap, made by the calls the uncertainty and validation jobs make
+    (derive_set on resample_frames and on method_data), rederive their file with every gear of the kit, and
+    the file differs from the nominal (a draw that changed nothing would not test the rederivation).
+    The jobs themselves run through Snakemake in test_uncertainty_rules_and_report, on synth8."""
+    root, n = project.root, len(project.p["gear_ratios"])
+    sys.path.insert(0, str(root))
+    from pipeline.kit.schema import load_kit
+    from pipeline.uncertainty import resampling as unc
+    from pipeline.uncertainty import validation as val
+    from pipeline.uncertainty.sets import present_derivations
+    from pipeline.workflow.config import DEFAULTS
+
+    kit = load_kit(VEHICLE, root=root)
+    ctx = unc.derivation_context(DEFAULTS, kit)
+    nominal = root / "derived" / VEHICLE
+    gears = list(range(1, n + 1))
+
+    def check(out: Path, changed: str) -> None:
+        assert (out / changed).read_bytes() != (nominal / changed).read_bytes(), changed
+        with xr.open_dataset(out / "transmission.nc", engine="netcdf4") as ds:
+            assert ds["gear"].values.tolist() == gears
+        line = _json(out / "parts" / "line_pressure.json")["line_pressure"]
+        assert sorted((g for g in line if g.isdigit()), key=int) == [str(g) for g in gears]
+
+    frames = unc.resample_frames(kit, unc.present_inputs(kit), DEFAULTS.uncertainty.seed, 0, ctx)
+    out = unc.derive_set(kit, frames, nominal, tmp_path / "joint", ctx)
+    for changed in ("engine.nc", "transmission.nc", "torque_converter.nc", "parts/line_pressure.json"):
+        check(out, changed)
+    derivations = present_derivations(kit)
+    assert sorted(derivations) == sorted(METHOD_OUTPUT)
+    for d in derivations:
+        data = val.method_data(d, kit, nominal, ctx)
+        out = unc.derive_set(kit, data(val.derivation_rng(DEFAULTS.validation.seed, 0, d)), nominal,
+                             tmp_path / d, ctx)
+        check(out, METHOD_OUTPUT[d])
+
+
+# the jobs through Snakemake once, on synth8: the other gear counts' replicates are rederived above
+@pytest.mark.parametrize("project", ["synth8"], indirect=True)
 def test_uncertainty_rules_and_report(project, cycles_mirror):
     """The uncertainty jobs of the real workflow (a few replicates), and the report that shows them."""
     root = project.root
