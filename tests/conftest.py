@@ -87,22 +87,23 @@ def pytest_collection_modifyitems(config, items):
     parameter); any other test joins its module's group, for the module-scoped fixtures. Without xdist
     the marks do nothing.
 
-    The groups with the most tests marked ``slow`` are put first (a stable sort), so the two workers
-    start on the long groups and the short ones fill in at the end, not the other way round.
+    A group's name holds no ``]``: xdist reads ``<nodeid>@<group>`` as a group only where the ``@``
+    comes after the last ``]`` (``LoadGroupScheduling._split_scope``), so ``e2e[5-speed]`` would make every
+    test a group of its own and build the kit once per worker. xdist starts the groups with the most
+    tests first (its ``--loadscope-reorder``).
     """
-    groups = {}
     for item in items:
-        names = set(getattr(item, "fixturenames", ()))
-        shared = sorted({SHARED_BUILDS[n] for n in names & SHARED_BUILDS.keys()})
-        if shared:
-            group = shared[0]
-        elif item.module.__name__ == "test_synthetic_e2e" and hasattr(item, "callspec"):
-            group = f"test_synthetic_e2e[{item.callspec.params['project']}]"
-        else:
-            group = item.module.__name__
-        item.add_marker(pytest.mark.xdist_group(group))
-        groups[item.nodeid] = group
-    slow = {}
-    for item in items:
-        slow[groups[item.nodeid]] = slow.get(groups[item.nodeid], 0) + (item.get_closest_marker("slow") is not None)
-    items.sort(key=lambda item: -slow[groups[item.nodeid]])
+        params = item.callspec.params if hasattr(item, "callspec") else {}
+        item.add_marker(pytest.mark.xdist_group(xdist_group(item.module.__name__, getattr(item, "fixturenames", ()),
+                                                            params)))
+
+
+def xdist_group(module: str, fixtures, params) -> str:
+    """The xdist group of a test in ``module`` using ``fixtures`` with the parameters ``params``
+    (:func:`pytest_collection_modifyitems`)."""
+    shared = sorted({SHARED_BUILDS[n] for n in set(fixtures) & SHARED_BUILDS.keys()})
+    if shared:
+        return shared[0]
+    if module == "test_synthetic_e2e" and "project" in params:
+        return f"test_synthetic_e2e-{params['project']}"
+    return module
