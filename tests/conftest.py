@@ -12,6 +12,37 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from datapaths import CYCLES_MIRROR, require_cycles_mirror  # noqa: E402
 
 
+def pytest_sessionstart(session):
+    """Compile the simulator's step loop into numba's cache in this checkout before any test runs.
+
+    Many tests build a copy of the project (``shutil.copytree`` keeps the mtimes, so the copy's
+    ``simulate/__pycache__`` stays valid): a copy made while this checkout's cache is empty compiles
+    the loop again, about 45 s of CPU each on a clean clone. Done here once, by the calls of the rules
+    ``simulator_compile_part`` (the parts side by side) and ``simulator_compile``, in subprocesses so
+    that pytest's own process does not import numba. In the pytest-xdist controller, or in a run
+    without xdist; not again in each worker. A warm cache makes it a load of a few seconds.
+    """
+    import subprocess
+
+    if hasattr(session.config, "workerinput"):
+        return
+    names = subprocess.run([sys.executable, "-c", "from simulate.compiled import PARTS; print(*PARTS)"], cwd=ROOT,
+                           capture_output=True, text=True)
+    if names.returncode != 0:
+        pytest.exit(f"simulate.compiled does not import:\n{names.stderr[-4000:]}", returncode=1)
+    part = "import sys; from simulate.compiled import compile_part; compile_part(sys.argv[1])"
+    steps = [[[sys.executable, "-c", part, name] for name in names.stdout.split()],
+             [[sys.executable, "-c", "from simulate.compiled import compile_core; compile_core()"]]]
+    for step in steps:
+        procs = [subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                 for cmd in step]
+        for cmd, proc in zip(step, procs):
+            out = proc.communicate()[0]
+            if proc.returncode != 0:
+                pytest.exit(f"compiling the simulator for the tests failed ({' '.join(cmd[1:])}):\n{out[-4000:]}",
+                            returncode=1)
+
+
 @pytest.fixture
 def tiny_kit(tmp_path):
     """A valid tiny kit under ``tmp_path/raw``; returns the project root ``tmp_path``."""
