@@ -105,14 +105,13 @@ def test_the_compile_job_comes_before_the_loop_jobs():
     assert f"{ids['simulator_compile_part']} -> {ids['simulator_compile']}" in edges, edges
 
 
-def test_the_loop_compiled_after_its_parts_loads_every_part_from_the_cache(tmp_path):
-    """As the workflow does it: one process compiles the parts (simulate.compiled.PARTS), another the loop.
-
-    The second must find every part function in numba's cache (no miss): a part compiled for
-    other types than the loop calls it with would be compiled again there, and the compile's
-    longest path would be the whole compile again.
-    """
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+@pytest.fixture(scope="module")
+def loop_after_parts(tmp_path_factory):
+    """As the workflow does it, under an empty numba cache: one process compiles the parts
+    (simulate.compiled.PARTS), another the loop, with numba's cache debugging on. Returns the loop
+    process's ``(stats, log)``: each part function's and the loop's cache hits and misses, and
+    numba's log of what it saved. One compile shared by the two tests below."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path_factory.mktemp("numba") / "cache")}
     parts = "from simulate import compiled\nfor part in compiled.PARTS:\n    compiled.compile_part(part)\n"
     r = subprocess.run([sys.executable, "-c", parts], cwd=ROOT, env=env, capture_output=True, text=True,
                        timeout=600)
@@ -121,17 +120,30 @@ def test_the_loop_compiled_after_its_parts_loads_every_part_from_the_cache(tmp_p
             "compiled.compile_core()\n"
             "for part in compiled.PARTS:\n"
             "    for fn, _ in compiled.part_arguments(part):\n"
-            "        print(fn.py_func.__name__, sum(fn.stats.cache_hits.values()), sum(fn.stats.cache_misses.values()))\n"
-            "print('loop', sum(core.loop.stats.cache_hits.values()), sum(core.loop.stats.cache_misses.values()))\n")
-    r = subprocess.run([sys.executable, "-c", loop], cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+            "        print('STATS', fn.py_func.__name__, sum(fn.stats.cache_hits.values()),"
+            " sum(fn.stats.cache_misses.values()))\n"
+            "print('STATS loop', sum(core.loop.stats.cache_hits.values()), sum(core.loop.stats.cache_misses.values()))\n")
+    r = subprocess.run([sys.executable, "-c", loop], cwd=ROOT, env={**env, "NUMBA_DEBUG_CACHE": "1"},
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
-    counts = {name: (int(hits), int(misses)) for name, hits, misses in (ln.split() for ln in r.stdout.splitlines())}
+    log = (r.stdout + r.stderr).splitlines()
+    stats = {name: (int(hits), int(misses))
+             for _, name, hits, misses in (ln.split() for ln in log if ln.startswith("STATS "))}
+    return stats, log
+
+
+def test_the_loop_compiled_after_its_parts_loads_every_part_from_the_cache(loop_after_parts):
+    """The loop's process must find every part function in numba's cache (no miss): a part compiled for
+    other types than the loop calls it with would be compiled again there, and the compile's
+    longest path would be the whole compile again.
+    """
+    counts = dict(loop_after_parts[0])
     assert counts.pop("loop") == (0, 1)  # the loop itself was compiled here
     assert len(counts) >= 6
     assert all(hits >= 1 and misses == 0 for hits, misses in counts.values()), counts
 
 
-def test_the_loop_job_compiles_the_loop_and_nothing_else(tmp_path):
+def test_the_loop_job_compiles_the_loop_and_nothing_else(loop_after_parts):
     """After the parts, the loop's process writes one function to numba's cache: the loop.
 
     numba's cache debugging prints each function it compiles and saves; a callee the
@@ -139,16 +151,8 @@ def test_the_loop_job_compiles_the_loop_and_nothing_else(tmp_path):
     type, such as the literal 0 an index started from) is compiled in the loop's job, on
     the compile's longest path.
     """
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    parts = "from simulate import compiled\nfor part in compiled.PARTS:\n    compiled.compile_part(part)\n"
-    r = subprocess.run([sys.executable, "-c", parts], cwd=ROOT, env=env, capture_output=True, text=True,
-                       timeout=600)
-    assert r.returncode == 0, r.stderr[-3000:]
-    r = subprocess.run([sys.executable, "-c", "from simulate import compiled\ncompiled.compile_core()\n"], cwd=ROOT,
-                       env={**env, "NUMBA_DEBUG_CACHE": "1"}, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-3000:]
     saved = sorted({Path(ln.split("data saved to ", 1)[1].strip().strip("'")).name.split("-")[0]
-                    for ln in (r.stdout + r.stderr).splitlines() if "data saved to " in ln})
+                    for ln in loop_after_parts[1] if "data saved to " in ln})
     assert saved == ["core.loop"], saved
 
 
