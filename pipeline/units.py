@@ -72,11 +72,15 @@ LAB_SPELLINGS: dict[str, dict[str, str]] = {
     "C": {"°c": "degC", "°f": "degF", "c": "degC", "degc": "degC", "degreec": "degC", "deg.c": "degC", "f": "degF", "degf": "degF",
           "degreef": "degF", "deg.f": "degF", "k": "kelvin"},
     "pct": {"pct": "percent", "fraction": "dimensionless", "-": "dimensionless"},
-    "rpm": {"min-1": "revolution / minute", "min^-1": "revolution / minute", "1/min": "revolution / minute",
+    "rpm": {"rpm": "revolution / minute", "min-1": "revolution / minute", "min^-1": "revolution / minute", "1/min": "revolution / minute",
             "r/min": "revolution / minute", "u/min": "revolution / minute", "rev/min": "revolution / minute",
             "rev/s": "revolution / second"},
-    "mph": {"kph": "kilometer / hour", "kmh": "kilometer / hour", "km/hr": "kilometer / hour"},
-    "g_per_s": {"g/hr": "gram / hour", "kg/hr": "kilogram / hour", "lb/hr": "pound / hour"},
+    "mph": {"mph": "mile / hour", "kph": "kilometer / hour", "kmh": "kilometer / hour", "km/h": "kilometer / hour",
+            "km/hr": "kilometer / hour"},
+    "g_per_s": {"g/s": "gram / second", "g/h": "gram / hour", "kg/h": "kilogram / hour", "g/hr": "gram / hour",
+                "kg/hr": "kilogram / hour", "lb/hr": "pound / hour", "lb/h": "pound / hour"},
+    # upper-case spellings of test-cell software (RPM, PSI, KPA) that pint, case-sensitive, does not read
+    "bar": {"psi": "psi", "kpa": "kilopascal", "bar": "bar", "mbar": "millibar"},
 }
 
 
@@ -109,8 +113,13 @@ def _parse(our_unit: str, their_unit: str):
     except Exception:  # pint raises several types (UndefinedUnitError, TypeError on "a-b", ...)
         raise UnitError(f"a unit convertible to {OUR_SPELLING[our_unit]} that pint knows "
                         f"(e.g. {', '.join(EXAMPLES[our_unit])}); '{their_unit}' is not one") from None
-    if our_unit == "rpm" and "radian" not in ureg.Quantity(1.0, parsed).to_root_units().units._units:
+    angle = "radian" in ureg.Quantity(1.0, parsed).to_root_units().units._units
+    if our_unit == "rpm" and not angle:
         parsed = parsed * ureg.revolution  # a plain frequency (Hz, 1/min) counts revolutions
+    if our_unit == "pct" and angle:  # pint's radian is dimensionless: 20 deg would pass as 34.9 %
+        raise UnitError(f"a unit convertible to % (a fraction, e.g. {', '.join(EXAMPLES[our_unit])}); '{their_unit}' "
+                        "is an angle (a throttle plate or pedal angle is no percentage of its travel: convert it "
+                        "with the angle of full travel)")
     ours = ureg.parse_units(PINT_UNITS[our_unit])
     if parsed.dimensionality != ours.dimensionality:
         raise UnitError(f"a unit convertible to {OUR_SPELLING[our_unit]} ({_dimension_words(our_unit)}, e.g. "
@@ -162,6 +171,22 @@ def to_ours(values, our_unit: str, their_unit: str) -> np.ndarray:
     """
     scale, offset = conversion_or_raise(our_unit, their_unit)
     return np.asarray(values, dtype=float) * scale + offset
+
+
+def same_quantity(a: str, b: str) -> bool:
+    """Whether two unit spellings mean one unit for some column of ours (``rpm`` and ``1/min``, ``C`` and ``degC``).
+
+    Used where the column is not known yet (a units row under a header that names a unit too); the column's own
+    conversion checks the dimension later.
+    """
+    if a.strip() == b.strip():
+        return True
+    for our_unit in PINT_UNITS:
+        ca, cb = conversion(our_unit, a), conversion(our_unit, b)
+        if ca is not None and cb is not None and all(math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-12)
+                                                     for x, y in zip(ca, cb)):
+            return True
+    return False
 
 
 def lbf_per_mph_to_N_per_mps(x: float) -> float:

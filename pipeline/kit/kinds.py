@@ -33,7 +33,10 @@ if TYPE_CHECKING:  # the checks read a kit's vehicle.yaml; the kit model imports
 
     from pipeline.kit.schema import Kit
 
-NA_STRINGS = frozenset({"", "nan", "NaN", "NAN", "NA", "N/A", "null", "None", "-"})
+#: cells that mean "no value" (a spreadsheet's #N/A, German Excel's #NV, a DAQ's dashes): missing, which a
+#: required column refuses and an optional one keeps as missing
+NA_STRINGS = frozenset({"", "nan", "NaN", "NAN", "NA", "N/A", "n/a", "#N/A", "#NV", "null", "None", "-", "--",
+                        "---"})
 
 
 @dataclasses.dataclass(frozen=True)

@@ -33,7 +33,17 @@ Detection, in order:
    ``key: value``, ``key=value`` or ``key<delimiter>value`` lines in it are
    kept as the file's metadata.
 5. **Decimal mark**: ``,`` when numbers like ``12,5`` occur and none like
-   ``12.5`` (a ``,`` delimiter implies ``.``).
+   ``12.5`` (a ``,`` delimiter implies ``.``). Numbers that are all of the
+   shape ``1,500`` (one to three digits, not starting with 0, a comma, three
+   digits) may be 1.5 or 1500: that is unsure, and the error asks for the
+   decimal mark (and ``thousands``) to be stated.
+
+Once the decimal mark is known, a number written with the other mark
+(``1.500`` in a decimal-comma file) is never read as the other mark means it:
+the cell is kept as the table's ``mixed_marks`` and
+:mod:`pipeline.kit.readers` refuses it in a numeric column, unless the dialect
+states that mark as the ``thousands`` separator; then cells grouped by it
+(``1.500``, ``12.345,5``) lose the separators, and any other use of it is refused.
 
 References
 ----------
@@ -69,6 +79,15 @@ _NUMBER = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$")
 _COMMA_DECIMAL = re.compile(r"^[+-]?\d*,\d+([eE][+-]?\d+)?$")
 _POINT_DECIMAL = re.compile(r"^[+-]?\d*\.\d+([eE][+-]?\d+)?$")
 _COMMA_DECIMAL_M = re.compile(r"^[ \t]*[+-]?\d*,\d+(?:[eE][+-]?\d+)?[ \t]*$", re.MULTILINE)
+# a comma number that cannot be a thousands group (``12,5``, ``0,125``, ``1500,0``, ``1,5E-03``): a sure decimal comma
+_SURE_COMMA_DECIMAL_M = re.compile(r"^[ \t]*(?![+-]?[1-9]\d{0,2},\d{3}[ \t]*$)[+-]?\d*,\d+(?:[eE][+-]?\d+)?[ \t]*$",
+                                   re.MULTILINE)
+#: a number grouped by thousands separators, by separator: ``1.500``, ``12.345,5`` (``.``); ``1,500.25`` (``,``)
+_GROUPED = {".": re.compile(r"^[+-]?[1-9]\d{0,2}(?:\.\d{3})+(?:,\d*)?$"),
+            ",": re.compile(r"^[+-]?[1-9]\d{0,2}(?:,\d{3})+(?:\.\d*)?$")}
+#: a cell that is a number only if read with the other mark, by the table's decimal mark
+_OTHER_MARK_NUMBER = {",": re.compile(r"^[+-]?(?:\d*\.\d+(?:[eE][+-]?\d+)?|[1-9]\d{0,2}(?:\.\d{3})+(?:,\d*)?)$"),
+                      ".": re.compile(r"^[+-]?(?:\d*,\d+(?:[eE][+-]?\d+)?|[1-9]\d{0,2}(?:,\d{3})+(?:\.\d*)?)$")}
 _POINT_DECIMAL_M = re.compile(r"^[ \t]*[+-]?\d*\.\d+(?:[eE][+-]?\d+)?[ \t]*$", re.MULTILINE)
 _LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _HEADER_UNIT = (re.compile(r"^(?P<name>.*\S)\s*\[(?P<unit>[^\[\]]*)\]$"),
@@ -101,6 +120,11 @@ class RawTable:
         with ``stated`` or ``detected``.
     line_word : str
         What the index counts in messages: ``line``, ``row`` or ``sample``.
+    mixed_marks : dict
+        Header name -> ``(line, cell)`` of the first cell that is a number only
+        if read with the other decimal mark (``1.500`` in a decimal-comma file)
+        or that uses the stated thousands separator out of its groups; a numeric
+        column refuses it (:func:`pipeline.kit.readers.read_files`).
     """
 
     cells: pd.DataFrame
@@ -109,6 +133,7 @@ class RawTable:
     metadata: dict[str, str]
     where: dict[str, Any]
     line_word: str = "line"
+    mixed_marks: dict[str, tuple[int, str]] = dataclasses.field(default_factory=dict)
 
 
 # ---------------------------------------------------------------------------
@@ -244,6 +269,20 @@ def split_rows(lines: Sequence[str], delimiter: str) -> list[list[str]]:
     if delimiter == "whitespace":
         return [line.split() for line in lines]
     return list(csv.reader(lines, delimiter=delimiter))
+
+
+def numbered_rows(lines: Sequence[str], delimiter: str) -> tuple[list[list[str]], list[int] | None]:
+    """:func:`split_rows` and the 1-based line each row starts on, ``None`` when every row is one line (a
+    quoted field may hold a line break: the rows after it start further down)."""
+    rows = split_rows(lines, delimiter)
+    if len(rows) == len(lines):
+        return rows, None
+    reader = csv.reader(lines, delimiter=delimiter)
+    numbers, last = [], 0
+    for _ in reader:
+        numbers.append(last + 1)
+        last = reader.line_num
+    return rows, numbers
 
 
 def _has_number(cells: Sequence[str]) -> bool:
@@ -422,14 +461,47 @@ def _decimal(path: Path, cells: pd.DataFrame, stated: str | None, delimiter: str
     point = any("." in j and _POINT_DECIMAL_M.search(j) for j in joined)
     if comma and point:
         raise KitError(path, "one decimal mark: the file has numbers with ',' and with '.': state it as files: "
-                             "<kind>: {dialect: {decimal: ','}} (or '.') in vehicle.yaml",
-                       found="both 12,5 and 12.5 forms")
+                             "<kind>: {dialect: {decimal: ','}} (or '.'), and the other mark as thousands: where it "
+                             "groups thousands (1.500,5 or 1,500.5), in vehicle.yaml", found="both 12,5 and 12.5 forms")
+    if comma and not any("," in j and _SURE_COMMA_DECIMAL_M.search(j) for j in joined):
+        # every comma number reads as a thousands group (1,500): 1.5 or 1500, nothing in the file says which
+        example = next(m.group(0).strip() for j in joined for m in [_COMMA_DECIMAL_M.search(j)] if m)
+        raise KitError(path, "one decimal mark: every number with a ',' is of the form 1,500, which is 1.5 with a "
+                             "decimal comma and 1500 with a thousands comma: state it as files: <kind>: {dialect: "
+                             "{decimal: ','}} or {dialect: {decimal: '.', thousands: ','}} in vehicle.yaml",
+                       found=example)
     return ("," if comma else "."), "detected"
+
+
+def _group_and_flag(cells: pd.DataFrame, dec: str, thousands: str | None) -> dict[str, tuple[int, str]]:
+    """Remove the stated thousands separator from the cells it groups (in place), and return, per column,
+    the first cell that is a number only with the other mark, or that holds the separator out of its groups."""
+    flagged: dict[str, tuple[int, str]] = {}
+    other = "." if dec == "," else ","
+    for c in cells.columns:
+        col = cells[c]
+        if other not in "\n".join(col.tolist()):  # one scan of the column's text (a log's 10^6 cells)
+            continue
+        stripped = col.str.strip()
+        if thousands is not None:
+            grouped = stripped.str.match(_GROUPED[thousands])
+            if grouped.any():
+                col = col.where(~grouped, stripped.str.replace(thousands, "", regex=False))
+                cells[c] = col
+            stripped = col.str.strip()
+            odd = stripped.str.contains(thousands, regex=False) & stripped.str.match(r"^[+-]?[\d.,]+$")
+        else:
+            odd = stripped.str.match(_OTHER_MARK_NUMBER[dec])
+        if odd.any():
+            ln = odd.index[odd.to_numpy().argmax()]
+            flagged[c] = (int(ln), str(cells.loc[ln, c]))
+    return flagged
 
 
 def table_from_rows(path: Path, rows: list[list[str]], *, numbers: list[int] | None = None,
                     header_line: int | None = None, units_row: bool | None = None, decimal: str | None = None,
-                    delimiter: str = ",", word: str = "line", where: dict | None = None) -> RawTable:
+                    thousands: str | None = None, delimiter: str = ",", word: str = "line",
+                    where: dict | None = None, written_numbers: bool = True) -> RawTable:
     """The table in a list of rows of text cells (a delimited file's lines, a sheet's rows).
 
     Parameters
@@ -442,25 +514,41 @@ def table_from_rows(path: Path, rows: list[list[str]], *, numbers: list[int] | N
         The 1-based line (row) number of each row; ``i + 1`` by default.
     header_line, units_row, decimal : optional
         Stated parts of the dialect (:func:`locate`); ``decimal`` is ``"."`` or ``","``.
+    thousands : str, optional
+        The stated thousands separator (``"."``, ``","``, the other mark than the decimal one): removed from
+        the cells it groups. Without it a number written with the other mark is flagged
+        (:attr:`RawTable.mixed_marks`).
     delimiter : str
         The delimiter the rows were split on (a ``,`` implies a ``.`` decimal mark).
     word : str
         What a row number counts in messages (``line``, ``row``).
     where : dict, optional
         What is known already of how the file was read (format, encoding, ...).
+    written_numbers : bool
+        Whether every cell is text as the lab wrote it (a text file). ``False`` for a sheet, whose stored
+        numbers are rendered with a ``.`` whatever the decimal mark of its text cells: nothing is flagged.
 
     Returns
     -------
     RawTable
     """
-    numbers = numbers if numbers is not None else list(range(1, len(rows) + 1))
     where = dict(where or {})
+    if header_line is not None and numbers is not None and header_line in numbers:  # a line -> its row
+        header_line = numbers.index(header_line) + 1
+    numbers = numbers if numbers is not None else list(range(1, len(rows) + 1))
     h, u, d = locate(path, rows, header_line=header_line, units_row=units_row, word=word)
     header = [c.strip() for c in rows[h]]
     body = rows[d:]
     body_numbers = numbers[d:]
     while body and not any(c.strip() for c in body[-1]):
         body, body_numbers = body[:-1], body_numbers[:-1]
+    # a table that starts in the second column (a sheet's table from B1, a line-leading delimiter) has an empty
+    # first column: dropped when the header and every data row leave it empty
+    lead = 0
+    while len(header) > lead + 1 and header[lead] == "" and all(len(r) <= lead or not r[lead].strip() for r in body):
+        lead += 1
+    if lead:
+        header, body = header[lead:], [r[lead:] for r in body]
     # a trailing delimiter on every line (common in spreadsheet exports) is an empty last column
     while header and header[-1] == "" and all(len(r) < len(header) or not r[len(header) - 1].strip() for r in body):
         header.pop()
@@ -482,6 +570,13 @@ def table_from_rows(path: Path, rows: list[list[str]], *, numbers: list[int] | N
     cells = pd.DataFrame([(r + [""] * width)[:width] for r in body], columns=header, dtype=str,
                          index=pd.Index(body_numbers, name=word))
     dec, how = _decimal(path, cells, decimal, delimiter)
+    if thousands is not None and thousands == dec:
+        raise KitError(path, f"a thousands separator other than the decimal mark '{dec}' (dialect.thousands)",
+                       found=thousands)
+    if thousands is not None and not written_numbers:  # a stored 2.125 would read as 2125
+        raise KitError(path, "no thousands separator for a workbook (its stored numbers have none; dialect.thousands "
+                             "is for text files)", found=thousands)
+    mixed = _group_and_flag(cells, dec, thousands) if written_numbers else {}
     if dec == ",":  # in the columns that hold decimal commas, the cells that are such numbers
         for c in cells.columns:
             col = cells[c]
@@ -493,20 +588,24 @@ def table_from_rows(path: Path, rows: list[list[str]], *, numbers: list[int] | N
     for i, name in enumerate(header):
         b, in_name = header_unit(name)
         bare[name] = b if in_name is not None else name
-        from_row = rows[u][i].strip() if u is not None and i < len(rows[u]) else None
+        from_row = rows[u][lead + i].strip() if u is not None and lead + i < len(rows[u]) else None
         units[name] = clean_unit(from_row) if u is not None else (clean_unit(in_name) if in_name is not None
                                                                    else None)
         if u is not None and in_name is not None and clean_unit(in_name) is not None and from_row:
             # both a units row and a unit in the name: they must agree
-            if clean_unit(from_row) != clean_unit(in_name):
+            from pipeline import units as _units
+
+            if not _units.same_quantity(clean_unit(from_row), clean_unit(in_name)):
                 raise KitError(path, f"one unit for column '{name}' (the units row says '{from_row}', the "
                                      f"header '{in_name}')", column=name, line=numbers[u], found=from_row)
     where.update({"header_line": numbers[h], "units_line": numbers[u] if u is not None else None,
                   "preamble_lines": h, "decimal": {"value": dec, "how": how}})
+    if thousands is not None:
+        where["thousands"] = {"value": thousands, "how": "stated"}
     return RawTable(cells=cells, units=units, bare=bare,
                     metadata=_preamble_metadata([" ".join(r) if delimiter == "whitespace" else delimiter.join(r)
                                                  for r in rows[:h]], delimiter),
-                    where=where, line_word=word)
+                    where=where, line_word=word, mixed_marks=mixed)
 
 
 def read_delimited(path: Path, dialect: Mapping[str, Any] | None = None) -> RawTable:
@@ -518,7 +617,8 @@ def read_delimited(path: Path, dialect: Mapping[str, Any] | None = None) -> RawT
         The file.
     dialect : mapping, optional
         Stated parts: ``encoding``, ``delimiter`` (``,``, ``;``, ``\\t``/``tab``, ``|``,
-        ``whitespace``), ``decimal`` (``.``/``,``), ``header_line`` (1-based), ``units_row`` (bool).
+        ``whitespace``), ``decimal`` (``.``/``,``), ``thousands`` (``.``/``,``), ``header_line`` (1-based),
+        ``units_row`` (bool).
 
     Returns
     -------
@@ -538,9 +638,11 @@ def read_delimited(path: Path, dialect: Mapping[str, Any] | None = None) -> RawT
     if delimiter is None:
         delimiter, d_how = _choose_delimiter(path, lines), "detected"
     endings = sorted({m.group(0) for m in _LINE_BREAK.finditer(text[:65536])})
-    rows = split_rows(lines, delimiter)
+    rows, numbers = numbered_rows(lines, delimiter)
     where = {"format": "delimited text", "encoding": {"value": encoding, "how": how},
              "delimiter": {"value": DELIMITER_NAMES.get(delimiter, delimiter), "how": d_how},
              "line_endings": "+".join({"\r\n": "CRLF", "\r": "CR", "\n": "LF"}[e] for e in endings) or "none"}
-    return table_from_rows(path, rows, header_line=dialect.get("header_line"), units_row=dialect.get("units_row"),
-                           decimal=dialect.get("decimal"), delimiter=delimiter, word="line", where=where)
+    return table_from_rows(path, rows, numbers=numbers, header_line=dialect.get("header_line"),
+                           units_row=dialect.get("units_row"),
+                           decimal=dialect.get("decimal"), thousands=dialect.get("thousands"), delimiter=delimiter,
+                           word="line", where=where)

@@ -84,9 +84,14 @@ def raw_table(path: Path, source: FileSource | None = None, channels: Sequence[s
     if fmt == "xlsx":
         rows, info = labfiles.workbook_rows(path, source.sheet)
         d = source.dialect
-        return labtext.table_from_rows(path, rows, header_line=d.header_line, units_row=d.units_row,
-                                       decimal=d.decimal or ".", word="row",
-                                       where={"format": "xlsx workbook", "sheet": info.get("sheet")})
+        try:
+            return labtext.table_from_rows(path, rows, header_line=d.header_line, units_row=d.units_row,
+                                           decimal=d.decimal or ".", thousands=d.thousands, word="row",
+                                           where={"format": "xlsx workbook", "sheet": info.get("sheet")},
+                                           written_numbers=False)
+        except KitError as e:  # the table's layout: named by the sheet, counted in rows
+            raise KitError(f"{path.as_posix()} (sheet '{info.get('sheet')}')", e.expected, column=e.column,
+                           line=e.line, found=e.found, line_word="row") from None
     frame, chan_units, info = labfiles.mdf_channels(path, list(channels), integer=tuple(integer))
     units_ = {c: labtext.clean_unit(chan_units.get(c)) for c in frame.columns}
     units_["time_s"] = "s"
@@ -213,6 +218,10 @@ class _FileContext:
     log: bool = False  # a continuous stand log: ranges are checked on its steady points
     note: str = ""  # how the file was read, where it explains a message (an encoding detected)
     conversions: list = dataclasses.field(default_factory=list)  # volumetric fuel, for the audit trail
+    mixed_marks: dict = dataclasses.field(default_factory=dict)  # ours -> (line, cell) with the other mark
+    marks: str = ""  # the decimal mark and how it was known, for messages ("',' (stated)")
+    units_line: int | None = None  # the units row's line, where the file states units in one
+    stated_units: frozenset = frozenset()  # ours whose unit vehicle.yaml states (else the file's)
 
     def error(self, expected: str, **kw) -> KitError:
         return KitError(self.label, expected, line_word=self.line_word, **kw)
@@ -269,6 +278,12 @@ def _parse_column(ctx: _FileContext, c, raw: pd.DataFrame):
                 raise ctx.error(f"one of {', '.join(map(str, c.choices))}{mapped}", column=c.name, line=ln,
                                 found=raw.loc[ln, c.name])
         return values
+    if c.name in ctx.mixed_marks:  # 1.500 in a decimal-comma file: 1.5 to a parser, 1500 to the lab
+        ln, cell = ctx.mixed_marks[c.name]
+        other = "." if ctx.marks.startswith("','") else ","
+        raise ctx.error(f"a number with the file's decimal mark {ctx.marks} and no other mark; if '{other}' "
+                        f"separates thousands, state it as files: {spec.kind}: {{dialect: {{thousands: '{other}'}}}} "
+                        "in vehicle.yaml", column=c.name, line=ln, found=cell)
     num = pd.to_numeric(text.where(~missing, None), errors="coerce") if text.dtype == object or \
         pd.api.types.is_string_dtype(text) else text.astype(float)
     bad = ~missing & num.isna()
@@ -294,6 +309,10 @@ def _parse_column(ctx: _FileContext, c, raw: pd.DataFrame):
             else:
                 num = pd.Series(units.to_ours(num, our_unit, their_units[c.name]), index=num.index)
         except units.UnitError as e:
+            if c.name not in ctx.stated_units:  # the file's own unit (header or units row): the file is wrong
+                header = next((h for h, o in renamed.items() if o == c.name), c.name)
+                raise ctx.error(f"{e} (the unit the file gives column '{header}')", column=c.name,
+                                line=ctx.units_line, found=their_units[c.name]) from None
             raise KitError(vehicle_yaml_hint(kit, path), f"{e} (for column '{c.name}' of {path.as_posix()})",
                            column=f"columns.{spec.kind}.{c.name}.unit", found=their_units[c.name]) from None
     if c.dtype == "int":
@@ -449,7 +468,10 @@ def _read_one(path: Path, spec: Spec, kit: Kit | None, column_map: Mapping, sour
     ctx = _FileContext(label=label, spec=spec, kit=kit, renamed=renamed, their_units=their_units,
                        value_maps={o: dict(cm.values) for o, cm in column_map.items() if cm.values},
                        fuels={o: cm.fuel for o, cm in column_map.items() if cm.fuel}, line_word=table.line_word,
-                       note=_reading_note(table))
+                       note=_reading_note(table),
+                       mixed_marks={renamed.get(h, h): v for h, v in table.mixed_marks.items()},
+                       marks=_marks_text(table), units_line=table.where.get("units_line"),
+                       stated_units=frozenset(o for o, cm in column_map.items() if cm.unit is not None))
     steady = spec.kind in STEADY_ROLES and "time_s" in raw.columns
     ctx.log = steady
     if source.steady is not None and not steady:
@@ -513,6 +535,15 @@ def _steady_points(ctx: _FileContext, log: pd.DataFrame, source: FileSource):
         if c.name in points.columns and c.dtype != "str" and c.name != "time_s":
             _check_values(ctx, c, points[c.name], points[c.name].isna(), points[c.name])
     return points, record
+
+
+def _marks_text(table: labtext.RawTable) -> str:
+    """The decimal mark (and thousands separator) of a table and how each was known, for messages."""
+    dec = table.where.get("decimal") or {}
+    text = f"'{dec.get('value', '.')}' ({dec.get('how', 'default')})"
+    if "thousands" in table.where:
+        text += f" with '{table.where['thousands']['value']}' between thousands"
+    return text
 
 
 def _reading_note(table: labtext.RawTable) -> str:

@@ -289,6 +289,7 @@ class Dialect(_Strict):
     encoding: str | None = None
     delimiter: Literal[",", ";", "\t", "tab", "|", "whitespace"] | None = None
     decimal: Literal[".", ","] | None = None
+    thousands: Literal[".", ","] | None = None  # a separator of thousands groups (1.500,5): removed where it groups
     header_line: Annotated[int, Field(ge=1)] | None = None
     units_row: bool | None = None
 

@@ -1,0 +1,232 @@
+"""Lab exports at the edges of what the reader detects: thousands separators, angle units for a percentage,
+spreadsheet markers, unit spellings, tables that start in column B, quoted line breaks.
+
+Every expected value is what the test wrote into its file (a German ``1.500`` is 1500 rpm, a US ``1,500`` is
+1500 rpm, 1 psi is 6894.757293168 Pa = 0.06894757 bar by definition); a file that could be read two ways is
+an error that names the line, the column, the cell and the key to state, never a guess.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline import units
+from pipeline.errors import KitError
+from pipeline.kit import readers
+from pipeline.kit.schema import ColumnMap, FileSource
+
+#: the engine map's columns in a German test cell's names
+DE = {"speed_rpm": ColumnMap(name="Drehzahl"), "torque_Nm": ColumnMap(name="Moment"),
+      "fuel_g_per_s": ColumnMap(name="Kraftstoff"), "throttle_pct": ColumnMap(name="Drosselklappe"),
+      "kind": ColumnMap(name="Messart", values={"Kennfeld": "map", "Volllast": "full_load"})}
+DE_HEADER = "Drehzahl [1/min];Moment [Nm];Kraftstoff [g/h];Drosselklappe [%];Messart\n"
+
+
+def write(path: Path, text: str, encoding: str = "utf-8") -> Path:
+    path.write_bytes(text.encode(encoding))
+    return path
+
+
+def read(path: Path, kind: str = "engine_map", columns=None, **dialect):
+    frame, _ = readers.read_csv(path, kind, None, columns if columns is not None else DE,
+                                FileSource(path=path.name, dialect=dialect))
+    return frame
+
+
+# --- thousands separators -----------------------------------------------------------------------------------
+
+def test_a_thousands_dot_under_a_stated_decimal_comma_is_refused_not_read_as_a_decimal_point(tmp_path):
+    """``1.000`` in a decimal-comma file is 1000 rpm to the lab and 1.0 to a number parser: the reader must stop
+    at that cell and say which key reads it."""
+    p = write(tmp_path / "Kennfeld.csv", DE_HEADER + "1.000;45,5;1.250,0;20;Kennfeld\n1.500;80,25;2.500,5;45;Kennfeld\n"
+                                                     "2.000;90,0;3.100,0;100;Volllast\n", "cp1252")
+    with pytest.raises(KitError) as e:
+        read(p, decimal=",")
+    msg = str(e.value)
+    assert "line 2" in msg and "'speed_rpm'" in msg and "found '1.000'" in msg
+    assert "thousands: '.'" in msg and "engine_map" in msg
+
+
+def test_a_stated_thousands_separator_is_removed_where_it_groups(tmp_path):
+    p = write(tmp_path / "Kennfeld.csv", DE_HEADER + "1.000;45,5;1.250,0;20;Kennfeld\n1.500;80,25;12.345,5;45;Kennfeld\n"
+                                                     "2.000;90,0;3.100;100;Volllast\n", "cp1252")
+    m = read(p, decimal=",", thousands=".")
+    assert m["speed_rpm"].tolist() == [1000.0, 1500.0, 2000.0]
+    assert m["torque_Nm"].tolist() == [45.5, 80.25, 90.0]
+    np.testing.assert_allclose(m["fuel_g_per_s"], np.array([1250.0, 12345.5, 3100.0]) / 3600.0, rtol=1e-15)
+
+
+def test_a_stated_thousands_separator_out_of_its_groups_is_refused(tmp_path):
+    """``1.50`` is no thousands group (two digits after the dot): with thousands '.' stated it is neither 150 nor 1.5."""
+    p = write(tmp_path / "Kennfeld.csv", DE_HEADER + "1.000;45,5;1,25;20;Kennfeld\n1.50;80,25;2,5;45;Kennfeld\n"
+                                                     "2.000;90,0;3,1;100;Volllast\n")
+    with pytest.raises(KitError, match=r"line 3, column 'speed_rpm'.*found '1\.50'"):
+        read(p, decimal=",", thousands=".")
+
+
+def test_numbers_all_shaped_like_a_thousands_group_leave_the_decimal_mark_unsure(tmp_path):
+    """A tab file whose only comma numbers are ``1,500``, ``2,000``: 1.5 with a decimal comma, 1500 with a US
+    thousands comma. Detection must not pick one."""
+    text = "Drehzahl [rpm]\tMoment [Nm]\tKraftstoff [g/h]\tDrosselklappe [%]\tMessart\n" \
+           "1,500\t45\t1,234\t20\tKennfeld\n2,000\t80\t2,468\t40\tKennfeld\n3,000\t90\t3,000\t100\tVolllast\n"
+    p = write(tmp_path / "map.txt", text)
+    with pytest.raises(KitError, match=r"every number with a ',' is of the form 1,500.*thousands: ','.*found '1,500'"):
+        read(p)
+    m = read(p, decimal=".", thousands=",")
+    assert m["speed_rpm"].tolist() == [1500.0, 2000.0, 3000.0]
+    np.testing.assert_allclose(m["fuel_g_per_s"], np.array([1234.0, 2468.0, 3000.0]) / 3600.0, rtol=1e-15)
+    with pytest.raises(KitError, match=r"line 2, column 'speed_rpm'.*thousands: ','.*found '1,500'"):
+        read(p, decimal=".")  # the comma left in: named, with the key that reads it
+
+
+def test_a_comma_number_that_cannot_be_a_group_makes_the_decimal_comma_sure(tmp_path):
+    """``0,500`` (a leading zero) and ``45,5`` are no thousands groups: the decimal comma is detected and ``1,500``
+    beside them is 1.5."""
+    text = "Drehzahl [rpm]\tMoment [Nm]\tKraftstoff [g/s]\tDrosselklappe [%]\tMessart\n" \
+           "1500\t1,500\t0,500\t20\tKennfeld\n2000\t45,5\t1,250\t40\tKennfeld\n3000\t90\t2\t100\tVolllast\n"
+    m = read(write(tmp_path / "map.txt", text))
+    assert m["torque_Nm"].tolist() == [1.5, 45.5, 90.0]
+    assert m["fuel_g_per_s"].tolist() == [0.5, 1.25, 2.0]
+
+
+def test_a_thousands_separator_is_refused_for_a_workbook(tmp_path):
+    """A sheet's stored numbers are rendered with '.' (2.125 stays 2.125): stripping '.' there would read 2125."""
+    from kitgen.export_binary import write_xlsx
+    import pandas as pd
+
+    p = write_xlsx(tmp_path / "m.xlsx", pd.DataFrame({"Drehzahl": [1500.0, 2000.0], "Moment": [2.125, 45.5],
+                                                      "Kraftstoff": [1.0, 2.0], "Drosselklappe": [20.0, 100.0],
+                                                      "Messart": ["Kennfeld", "Volllast"]}))
+    with pytest.raises(KitError, match=r"m\.xlsx \(sheet 'Data'\).*no thousands separator for a workbook"):
+        read(p, decimal=",", thousands=".")
+
+
+# --- units ----------------------------------------------------------------------------------------------------
+
+def test_an_angle_is_no_percentage():
+    """pint takes a radian as dimensionless, so 20 deg would pass as 34.9 % of a throttle's travel."""
+    for unit in ("deg", "°", "grad", "rad", "arcmin"):
+        with pytest.raises(units.UnitError, match="is an angle"):
+            units.conversion_or_raise("pct", unit)
+    assert units.conversion_or_raise("pct", "%") == (1.0, 0.0)
+    assert units.conversion_or_raise("pct", "fraction") == (100.0, 0.0)
+
+
+def test_a_throttle_angle_column_is_refused_naming_the_file_and_column(tmp_path):
+    p = write(tmp_path / "m.csv", "Speed [rpm],Torque [Nm],Fuel [g/s],Throttle [deg],Kind\n"
+                                  "1500,45.5,1.25,20,map\n2000,80.25,2.5,45,map\n2500,90,3,60,full_load\n")
+    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
+            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
+            "kind": ColumnMap(name="Kind")}
+    with pytest.raises(KitError) as e:
+        read(p, columns=cols)
+    assert str(e.value).startswith(p.as_posix()) and "'throttle_pct'" in str(e.value) and "is an angle" in str(e.value)
+
+
+def test_upper_case_unit_spellings_read_as_their_units(tmp_path):
+    """Test-cell software writes RPM, PSI, KPA, KG/H; pint is case-sensitive."""
+    assert units.conversion_or_raise("rpm", "RPM") == (1.0, 0.0)
+    assert units.conversion_or_raise("bar", "PSI")[0] == pytest.approx(6894.757293168 / 1e5, rel=1e-12)
+    assert units.conversion_or_raise("bar", "KPA")[0] == pytest.approx(0.01, rel=1e-12)
+    assert units.conversion_or_raise("g_per_s", "KG/H")[0] == pytest.approx(1000.0 / 3600.0, rel=1e-12)
+    p = write(tmp_path / "m.csv", "N [RPM],T [Nm],Fuel [KG/H],Throttle [%],Kind\n1500,45.5,3.6,20,map\n"
+                                  "2000,80.25,7.2,40,map\n2500,90,10.8,100,full_load\n")
+    cols = {"speed_rpm": ColumnMap(name="N"), "torque_Nm": ColumnMap(name="T"), "fuel_g_per_s": ColumnMap(name="Fuel"),
+            "throttle_pct": ColumnMap(name="Throttle"), "kind": ColumnMap(name="Kind")}
+    m = read(p, columns=cols)
+    assert m["speed_rpm"].tolist() == [1500.0, 2000.0, 2500.0]
+    np.testing.assert_allclose(m["fuel_g_per_s"], [1.0, 2.0, 3.0], rtol=1e-12)
+
+
+def test_a_units_row_and_a_header_may_spell_one_unit_two_ways(tmp_path):
+    """``rpm`` in the header and ``1/min`` in the units row are one unit (docs/kit.md); ``Nm`` under ``rpm`` is not."""
+    head = "Speed [rpm],Torque [Nm],Fuel [g/s],Throttle [%],Kind\n"
+    body = "1500,45.5,1.25,20,map\n2000,80.25,2.5,40,map\n2500,90,3,100,full_load\n"
+    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
+            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
+            "kind": ColumnMap(name="Kind")}
+    m = read(write(tmp_path / "a.csv", head + "1/min,N.m,g/s,%,-\n" + body), columns=cols)
+    assert m["speed_rpm"].tolist() == [1500.0, 2000.0, 2500.0] and m["torque_Nm"].tolist() == [45.5, 80.25, 90.0]
+    with pytest.raises(KitError, match=r"line 2.*one unit for column 'Speed \[rpm\]'.*found 'Nm'"):
+        read(write(tmp_path / "b.csv", head + "Nm,Nm,g/s,%,-\n" + body), columns=cols)
+
+
+def test_a_unit_the_file_states_wrongly_is_the_files_error(tmp_path):
+    """``bar(g)`` (gauge) is no unit pint reads as a pressure: the message names the file and its units row, not
+    vehicle.yaml, which stated nothing."""
+    p = write(tmp_path / "spin.csv", "Gang,Temp,Druck,Drehzahl,Verlust\n-,degC,bar(g),rpm,Nm\n"
+                                     "1,40,6,1000,2.5\n1,40,6,2000,3.5\n")
+    cols = {"gear": ColumnMap(name="Gang"), "oil_temp_C": ColumnMap(name="Temp"),
+            "line_pressure_bar": ColumnMap(name="Druck"), "input_speed_rpm": ColumnMap(name="Drehzahl"),
+            "loss_torque_Nm": ColumnMap(name="Verlust")}
+    with pytest.raises(KitError) as e:
+        read(p, "trans_spin_loss", cols)
+    msg = str(e.value)
+    assert msg.startswith(p.as_posix() + ", line 2, column 'line_pressure_bar'"), msg
+    assert "vehicle.yaml" not in msg.split(";")[0] and "the unit the file gives column 'Druck'" in msg
+
+
+# --- cells and layout -----------------------------------------------------------------------------------------
+
+def test_spreadsheet_missing_markers_are_missing(tmp_path):
+    """A trace's engine speed is optional: ``#N/A`` (Excel), ``#NV`` (German Excel), ``---`` (a DAQ) are gaps."""
+    for marker in ("#N/A", "#NV", "---", "n/a"):
+        p = write(tmp_path / "t.csv", f"time_s,vehicle_speed_mph,engine_speed_rpm\n0,0,700\n1,1.5,{marker}\n2,3.0,900\n")
+        t = read(p, "trace", {})
+        assert t["engine_speed_rpm"].isna().tolist() == [False, True, False], marker
+        assert t["vehicle_speed_mph"].tolist() == [0.0, 1.5, 3.0]
+    p = write(tmp_path / "r.csv", "time_s,vehicle_speed_mph\n0,0\n1,#N/A\n2,3.0\n")
+    with pytest.raises(KitError, match=r"line 3, column 'vehicle_speed_mph': expected a value.*found '#N/A'"):
+        read(p, "trace", {})
+
+
+def test_a_table_that_starts_in_the_second_column_is_read(tmp_path):
+    """A line-leading delimiter, and a sheet whose table starts in B1 under a title in A1."""
+    import openpyxl
+
+    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
+            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
+            "kind": ColumnMap(name="Kind")}
+    p = write(tmp_path / "m.csv", ",Speed [rpm],Torque [Nm],Fuel [g/s],Throttle [%],Kind\n"
+                                  ",1500,45.5,1.25,20,map\n,2000,80.25,2.5,40,map\n,2500,90,3,100,full_load\n")
+    m = read(p, columns=cols)
+    assert m["speed_rpm"].tolist() == [1500.0, 2000.0, 2500.0] and list(m.index) == [2, 3, 4]
+    wb = openpyxl.Workbook()
+    ws = wb.active
+    ws.title = "Data"
+    ws["A1"] = "Engine map, cell 3"
+    for j, h in enumerate(["Speed [rpm]", "Torque [Nm]", "Fuel [g/s]", "Throttle [%]", "Kind"]):
+        ws.cell(row=2, column=2 + j, value=h)
+    for i, row in enumerate([(1500, 45.5, 1.25, 20, "map"), (2000, 80.25, 2.5, 40, "map"),
+                             (2500, 90, 3, 100, "full_load")]):
+        for j, v in enumerate(row):
+            ws.cell(row=3 + i, column=2 + j, value=v)
+    wb.save(tmp_path / "m.xlsx")
+    x = read(tmp_path / "m.xlsx", columns=cols)
+    assert x["torque_Nm"].tolist() == [45.5, 80.25, 90.0] and list(x.index) == [3, 4, 5]
+
+
+def test_a_header_with_a_quoted_line_break_keeps_the_line_numbers(tmp_path):
+    """The header spans lines 1-2, so the third data row, with the bad kind, is line 5 of the file."""
+    p = write(tmp_path / "m.csv", '"Engine Speed\n[rpm]",Torque [Nm],Fuel [g/s],Throttle [%],Kind\n'
+                                  "1500,45.5,1.25,20,map\n2000,80.25,2.5,45,full_load\n2500,-10.5,0,0,bogus\n")
+    cols = {"speed_rpm": ColumnMap(name="Engine Speed"), "torque_Nm": ColumnMap(name="Torque"),
+            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
+            "kind": ColumnMap(name="Kind")}
+    with pytest.raises(KitError, match=r"line 5, column 'kind'.*found 'bogus'"):
+        read(p, columns=cols)
+
+
+def test_a_workbooks_layout_error_names_the_sheet_and_counts_rows(tmp_path):
+    from kitgen.export_binary import write_xlsx
+    import pandas as pd
+
+    frame = pd.DataFrame({"Speed": [1500.0, 2000.0], "Torque": [45.5, 80.0], "Speed ": [1.0, 2.0]})
+    frame.columns = ["Speed", "Torque", "Speed"]
+    p = write_xlsx(tmp_path / "m.xlsx", frame)
+    with pytest.raises(KitError) as e:
+        read(p, columns={})
+    assert str(e.value).startswith(f"{p.as_posix()} (sheet 'Data'), row 1"), str(e.value)
