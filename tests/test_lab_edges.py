@@ -230,3 +230,53 @@ def test_a_workbooks_layout_error_names_the_sheet_and_counts_rows(tmp_path):
     with pytest.raises(KitError) as e:
         read(p, columns={})
     assert str(e.value).startswith(f"{p.as_posix()} (sheet 'Data'), row 1"), str(e.value)
+
+
+def test_a_trailing_delimiter_on_the_data_lines_or_the_header_only(tmp_path):
+    """Spreadsheet exports end some lines with a delimiter: the data lines only, or the header only."""
+    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
+            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
+            "kind": ColumnMap(name="Kind")}
+    head = "Speed [rpm],Torque [Nm],Fuel [g/s],Throttle [%],Kind"
+    rows = ["1500,45.5,1.25,20,map", "2000,80.25,2.5,40,map", "2500,90,3,100,full_load"]
+    for name, text in [("data.csv", head + "\n" + "".join(r + ",\n" for r in rows)),
+                       ("header.csv", head + ",\n" + "".join(r + "\n" for r in rows)),
+                       ("units.csv", "Speed,Torque,Fuel,Throttle,Kind\nrpm,Nm,g/s,%,-\n" + "".join(r + ",\n" for r in rows))]:
+        m = read(write(tmp_path / name, text), columns=cols)
+        assert m["speed_rpm"].tolist() == [1500.0, 2000.0, 2500.0], name
+        assert m["torque_Nm"].tolist() == [45.5, 80.25, 90.0], name
+    with pytest.raises(KitError):  # a sixth field that holds a value is no trailing delimiter
+        read(write(tmp_path / "extra.csv", head + "\n" + "".join(r + ",7\n" for r in rows)), columns=cols)
+
+
+def test_a_sheets_text_decimal_comma_is_named_with_the_key_that_reads_it(tmp_path):
+    from kitgen.export_binary import write_xlsx
+    import pandas as pd
+
+    frame = pd.DataFrame({"Speed": ["1500", "2000", "2500"], "Torque": ["45,5", "80,25", "90"],
+                          "Fuel": ["1,25", "2,5", "3"], "Throttle": ["20", "40", "100"],
+                          "Kind": ["map", "map", "full_load"]})
+    p = write_xlsx(tmp_path / "m.xlsx", frame)
+    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
+            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
+            "kind": ColumnMap(name="Kind")}
+    with pytest.raises(KitError, match=r"row 2, column 'torque_Nm'.*decimal: ','.*found '45,5'"):
+        read(p, columns=cols)
+    assert read(p, columns=cols, decimal=",")["torque_Nm"].tolist() == [45.5, 80.25, 90.0]
+
+
+def test_clock_times_are_seconds_after_the_first_sample(tmp_path):
+    """A DAQ's time of day, across midnight, and ISO 8601 stamps; a units row naming the format."""
+    p = write(tmp_path / "t.csv", "Time,Speed\nhh:mm:ss.sss,mph\n23:59:59.500,0\n00:00:00.500,1.5\n00:00:01.500,3\n")
+    frame, info = readers.read_csv(p, "trace", None, {"time_s": ColumnMap(name="Time"),
+                                                      "vehicle_speed_mph": ColumnMap(name="Speed")})
+    assert frame["time_s"].tolist() == [0.0, 1.0, 2.0]
+    assert frame["vehicle_speed_mph"].tolist() == [0.0, 1.5, 3.0]
+    assert info["sources"][0]["time_from_clock"] == {"column": "time_s", "read_as": "clock time hh:mm:ss",
+                                                   "zero_at": "23:59:59.500"}
+    p = write(tmp_path / "i.csv", "time_s;vehicle_speed_mph\n2024-03-12T09:00:00,000;0\n2024-03-12T09:00:00,250;1,5\n"
+                                  "2024-03-12T09:00:01,250;3\n")
+    assert read(p, "trace", {})["time_s"].tolist() == [0.0, 0.25, 1.25]
+    p = write(tmp_path / "bad.csv", "time_s,vehicle_speed_mph\n09:00:00,0\nlater,1\n09:00:02,3\n")
+    with pytest.raises(KitError, match=r"line 2, column 'time_s': expected a number; found '09:00:00'"):
+        read(p, "trace", {})  # a column only partly of clock times is not read as one

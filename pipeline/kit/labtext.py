@@ -231,12 +231,17 @@ def header_unit(name: str) -> tuple[str, str | None]:
     return name, None
 
 
+#: a time column's "unit" cell that names its format (clock times, read as seconds by the reader), not a unit
+TIME_FORMATS = frozenset({"hh:mm:ss", "hh:mm:ss.s", "hh:mm:ss.ss", "hh:mm:ss.sss", "hh:mm:ss.fff", "hh:mm:ss,sss",
+                          "hh:mm:ss.000", "hh:mm:ss,000", "time of day", "clock", "datetime", "timestamp"})
+
+
 def clean_unit(unit: str | None) -> str | None:
     """A unit as a file writes it, brackets removed; ``None`` for a unit-less marker or an empty cell."""
     if unit is None:
         return None
     u = unit.strip()
-    if u.lower() in UNITLESS_MARKERS:
+    if u.lower() in UNITLESS_MARKERS or u.lower().strip("[]()") in TIME_FORMATS:
         return None
     if len(u) >= 2 and (u[0], u[-1]) in (("[", "]"), ("(", ")")):
         u = u[1:-1].strip()
@@ -315,6 +320,16 @@ def _units_like(row: Sequence[str]) -> bool | None:
     return None if 2 * sum(cells) >= len(cells) else False  # a header may hold a word pint knows ("cycle")
 
 
+def _header_fits(row: Sequence[str], width: int, below: Sequence[str] | None) -> bool:
+    """Whether a row has the table's field count: exactly, or but for a trailing delimiter that only the data
+    lines (one empty field more in the first data row below) or only the header (an empty last field) carry."""
+    if len(row) == width:
+        return True
+    if len(row) == width - 1:
+        return below is not None and len(below) == width and not below[-1].strip()
+    return len(row) == width + 1 and not row[-1].strip()
+
+
 def _find_header(rows: list[list[str]], units_row: bool | None = None) -> tuple[int, int | None, int] | None:
     """``(header, units, first_data)``: the first number-free row of the table's width followed by data,
     or by a units row and then data; ``None`` when there is none."""
@@ -324,9 +339,10 @@ def _find_header(rows: list[list[str]], units_row: bool | None = None) -> tuple[
     filled = [i for i, r in enumerate(rows[:HEADER_SEARCH_ROWS]) if _filled(r)]
     for k, i in enumerate(filled):
         row = rows[i]
-        if len(row) != width or _has_number(row):
-            continue
         nxt = filled[k + 1] if k + 1 < len(filled) else None
+        data_below = next((rows[j] for j in filled[k + 1:k + 3] if _has_number(rows[j])), None)
+        if not _header_fits(row, width, data_below) or _has_number(row):
+            continue
         if nxt is None:
             return None
         if _has_number(rows[nxt]) and units_row is not True:

@@ -200,6 +200,7 @@ def _apply_value_map(label: str, c, values: pd.Series, value_map: Mapping | None
     return values.map(lambda v: numeric_map.get(float(v), v) if pd.notna(v) else v)
 
 
+_COMMA_NUMBER = re.compile(r"^[+-]?\d*,\d+(?:[eE][+-]?\d+)?$")
 _PADDED = re.compile(r"(?:^|\n)[ \t]|[ \t](?:\n|$)")
 
 
@@ -222,6 +223,7 @@ class _FileContext:
     marks: str = ""  # the decimal mark and how it was known, for messages ("',' (stated)")
     units_line: int | None = None  # the units row's line, where the file states units in one
     stated_units: frozenset = frozenset()  # ours whose unit vehicle.yaml states (else the file's)
+    clock: dict | None = None  # a time column read from clock times, for the audit trail
 
     def error(self, expected: str, **kw) -> KitError:
         return KitError(self.label, expected, line_word=self.line_word, **kw)
@@ -278,6 +280,8 @@ def _parse_column(ctx: _FileContext, c, raw: pd.DataFrame):
                 raise ctx.error(f"one of {', '.join(map(str, c.choices))}{mapped}", column=c.name, line=ln,
                                 found=raw.loc[ln, c.name])
         return values
+    if c.name == "time_s" and not pd.api.types.is_numeric_dtype(text):
+        text = _clock_to_seconds(ctx, text, missing)
     if c.name in ctx.mixed_marks:  # 1.500 in a decimal-comma file: 1.5 to a parser, 1500 to the lab
         ln, cell = ctx.mixed_marks[c.name]
         other = "." if ctx.marks.startswith("','") else ","
@@ -289,7 +293,10 @@ def _parse_column(ctx: _FileContext, c, raw: pd.DataFrame):
     bad = ~missing & num.isna()
     if bad.any():
         ln = _first(bad)
-        raise ctx.error("a number", column=c.name, line=ln, found=cells.loc[ln])
+        hint = ""
+        if not ctx.marks.startswith("','") and _COMMA_NUMBER.match(str(cells.loc[ln]).strip()):  # a sheet's text
+            hint = f" (a decimal comma: state it as files: {spec.kind}: {{dialect: {{decimal: ','}}}} in vehicle.yaml)"
+        raise ctx.error("a number" + hint, column=c.name, line=ln, found=cells.loc[ln])
     bad = ~missing & ~np.isfinite(num.astype(float))
     if bad.any():
         ln = _first(bad)
@@ -330,6 +337,39 @@ def _parse_column(ctx: _FileContext, c, raw: pd.DataFrame):
     if not ctx.log:  # a stand log's samples are noisy signals: its averaged points are checked instead
         _check_values(ctx, c, num, missing, cells)
     return num if c.dtype == "int" else num.astype(float)
+
+
+_CLOCK = re.compile(r"^\d{1,2}:\d{2}:\d{2}(?:[.,]\d+)?$")
+_ISO_STAMP = re.compile(r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}:\d{2}(?:[.,]\d+)?$")
+
+
+def _clock_to_seconds(ctx: _FileContext, text: pd.Series, missing: pd.Series) -> pd.Series:
+    """A time column written as clock times (``09:00:00.100``) or ISO 8601 stamps (``2024-03-12T09:00:00.100``):
+    seconds after the file's first sample (floats, NaN where missing); any other column as it is.
+
+    A clock time that falls back by more than 12 h from the sample before passed midnight (a day is added).
+    What was read is kept for the audit trail (``time_from_clock``)."""
+    cells = text[~missing].str.strip()
+    if cells.empty:
+        return text
+    first = cells.iloc[0]
+    if _CLOCK.match(first) and cells.str.match(_CLOCK).all():
+        stamps = pd.to_timedelta(cells.str.replace(",", ".", regex=False))
+        seconds = stamps.dt.total_seconds().to_numpy()
+        back = np.diff(seconds, prepend=seconds[0]) < -43200.0
+        seconds = seconds + 86400.0 * np.cumsum(back)
+        form = "clock time hh:mm:ss"
+    elif _ISO_STAMP.match(first) and cells.str.match(_ISO_STAMP).all():
+        stamps = pd.to_datetime(cells.str.replace(",", ".", regex=False), format="ISO8601")
+        seconds = (stamps - stamps.iloc[0]).dt.total_seconds().to_numpy()
+        form = "ISO 8601 date and time"
+    else:
+        return text
+    seconds = seconds - seconds[0]
+    ctx.clock = {"column": "time_s", "read_as": form, "zero_at": first}
+    out = pd.Series(np.nan, index=text.index)
+    out[~missing] = seconds
+    return out
 
 
 def _check_values(ctx: _FileContext, c, num: pd.Series, missing: pd.Series, cells: pd.Series) -> None:
@@ -501,6 +541,8 @@ def _read_one(path: Path, spec: Spec, kit: Kit | None, column_map: Mapping, sour
         info["value_maps"] = ctx.value_maps
     if ctx.conversions:
         info["fuel_volume_to_mass"] = ctx.conversions
+    if ctx.clock:
+        info["time_from_clock"] = ctx.clock
     if given:
         info["columns_from_file"] = given
     if steady:
