@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 
 import numpy as np
 
@@ -84,6 +85,18 @@ LAB_SPELLINGS: dict[str, dict[str, str]] = {
 }
 
 
+_POWER_OF_LENGTH = re.compile(r"\b(mm|cm|dm|m)([23])\b")
+_CUBIC_CENTIMETRE = re.compile(r"\bccm?\b")
+
+
+def _pint_text(unit: str) -> str:
+    """A lab's unit text as pint reads it: ``·`` a product, ``cm3``/``dm3``/``m3`` and ``³`` powers, ``cc`` and
+    ``ccm`` (German *Kubikzentimeter*) cubic centimetres."""
+    text = unit.strip().replace("·", "*").replace("³", "**3").replace("²", "**2")
+    text = _CUBIC_CENTIMETRE.sub("cm**3", text)
+    return _POWER_OF_LENGTH.sub(r"\1**\2", text)
+
+
 class UnitError(ValueError):
     """A unit string that is unknown, or of another dimension than its column."""
 
@@ -109,7 +122,7 @@ def _parse(our_unit: str, their_unit: str):
     folded = their_unit.strip().lower().replace(" ", "")
     spelled = LAB_SPELLINGS.get(our_unit, {}).get(folded, their_unit.strip())
     try:
-        parsed = ureg.parse_units(spelled.replace("·", "*"))
+        parsed = ureg.parse_units(_pint_text(spelled))
     except Exception:  # pint raises several types (UndefinedUnitError, TypeError on "a-b", ...)
         raise UnitError(f"a unit convertible to {OUR_SPELLING[our_unit]} that pint knows "
                         f"(e.g. {', '.join(EXAMPLES[our_unit])}); '{their_unit}' is not one") from None
@@ -211,7 +224,7 @@ def known_unit(text: str) -> bool:
     if folded in ("%", "percent"):
         return True
     try:
-        registry().parse_units(text.strip().replace("·", "*"))
+        registry().parse_units(_pint_text(text))
     except Exception:  # pint raises several types for text that is not a unit
         return False
     return True
@@ -226,7 +239,7 @@ def is_volume_for(our_unit: str, their_unit: str) -> bool:
     if our_unit not in _VOLUME_OF:
         return False
     try:
-        parsed = registry().parse_units(their_unit.strip().replace("·", "*").replace("cc", "cm**3"))
+        parsed = registry().parse_units(_pint_text(their_unit))
     except Exception:  # not a unit pint knows: the mass conversion names it
         return False
     return parsed.dimensionality == registry().get_dimensionality(_VOLUME_OF[our_unit])
@@ -243,7 +256,7 @@ def volume_to_mass(values, our_unit: str, their_unit: str, density_kg_per_L: flo
         Our unit per their unit (the factor applied), for the audit trail.
     """
     ureg = registry()
-    parsed = ureg.parse_units(their_unit.strip().replace("·", "*").replace("cc", "cm**3"))
+    parsed = ureg.parse_units(_pint_text(their_unit))
     target = ureg.parse_units("liter / second" if our_unit == "g_per_s" else "liter")
     litres_per_theirs = float(ureg.Quantity(1.0, parsed).to(target).magnitude)
     scale = litres_per_theirs * density_kg_per_L * 1000.0

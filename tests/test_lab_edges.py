@@ -280,3 +280,113 @@ def test_clock_times_are_seconds_after_the_first_sample(tmp_path):
     p = write(tmp_path / "bad.csv", "time_s,vehicle_speed_mph\n09:00:00,0\nlater,1\n09:00:02,3\n")
     with pytest.raises(KitError, match=r"line 2, column 'time_s': expected a number; found '09:00:00'"):
         read(p, "trace", {})  # a column only partly of clock times is not read as one
+
+
+# --- logs, several files, volumes ---------------------------------------------------------------------------
+
+def test_an_mdf_samples_invalidation_bits_make_it_missing(tmp_path):
+    """MDF 4 flags samples the logger could not measure; before, their stored 0 Nm was read as a torque."""
+    from asammdf import MDF, Signal
+
+    t = np.round(np.arange(0.0, 20.0, 0.01), 6)
+    torque = 60.0 + 10.0 * np.sin(t)
+    invalid = np.zeros(len(t), dtype=bool)
+    invalid[500:600] = True
+    torque[invalid] = 0.0
+    log = MDF(version="4.10")
+    log.append([Signal(torque, t, name="EngTrq", unit="Nm", invalidation_bits=invalid),
+                Signal(5.0 + 0.01 * torque, t, name="LinePrs", unit="bar"),
+                Signal(np.full(len(t), 3, dtype=np.int8), t, name="Gear"),
+                Signal(np.zeros(len(t), dtype=np.uint8), t, name="BrkSw")])
+    p = tmp_path / "lp.mf4"
+    log.save(p, overwrite=True)
+    log.close()
+    cols = {"gear": ColumnMap(name="Gear"), "engine_torque_Nm": ColumnMap(name="EngTrq"),
+            "line_pressure_bar": ColumnMap(name="LinePrs"), "brake": ColumnMap(name="BrkSw")}
+    with pytest.raises(KitError, match=r"lp\.mf4, sample 501, column 'engine_torque_Nm': expected a value"):
+        readers.read_csv(p, "line_pressure", None, cols, FileSource(path=p.name))
+    from pipeline.kit.labfiles import mdf_channels
+
+    frame, _, meta = mdf_channels(p, ["EngTrq", "LinePrs"])
+    assert meta["channels"]["EngTrq"]["invalid_samples"] == 100
+    assert frame["EngTrq"].isna().sum() == 100 and "invalid_samples" not in meta["channels"]["LinePrs"]
+    np.testing.assert_allclose(frame["EngTrq"].dropna(), 60.0 + 10.0 * np.sin(t[~invalid]))
+
+
+def test_a_stand_log_too_slow_for_its_steady_window_is_refused():
+    """At 1 Hz the 5 s default window holds 5 samples: noise split one hold into two points before."""
+    from kitgen.export_logs import stand_log
+    from pipeline.kit.steady_state import SteadyCriteria, find_steady_points
+    import pandas as pd
+
+    points = pd.DataFrame({"gear": [1, 1], "oil_temp_C": [40.0, 40.0], "line_pressure_bar": [6.0, 6.0],
+                           "input_speed_rpm": [500.0, 1500.0], "loss_torque_Nm": [1.5, 3.5]})
+    slow = stand_log(points, hold=["input_speed_rpm"], rate_Hz=1.0, hold_s=60.0, seed=1)
+    kw = dict(hold=["input_speed_rpm"], monitor=["loss_torque_Nm", "oil_temp_C", "line_pressure_bar"],
+              setpoints=["gear"], file="spin.csv")
+    with pytest.raises(KitError, match=r"spin\.csv, column 'time_s': expected a stand log with at least 10 samples.*"
+                                       r"min_window_s: 10.*found '5 s at 1 Hz: 5 samples'"):
+        find_steady_points(slow, **kw)
+    assert len(find_steady_points(slow, criteria=SteadyCriteria(min_window_s=10.0, max_window_s=15.0), **kw)
+               .points) <= 2  # the window the message offers reads it, and never splits a hold
+    fast = stand_log(points, hold=["input_speed_rpm"], rate_Hz=10.0, hold_s=60.0, seed=1)
+    assert find_steady_points(fast, **kw).points["input_speed_rpm"].round(-2).tolist() == [500.0, 1500.0]
+
+
+def test_a_file_name_field_takes_a_known_value_with_its_underscore(tmp_path):
+    """``{test_weight}_{cycle}.csv`` on ``fuel_economy_udds.csv``: the known test weight, not ``fuel``."""
+    import shutil
+
+    from datapaths import ROOT
+    from pipeline.kit.schema import load_kit
+
+    for d in ("raw/epa/synth8", "raw/fev/synth8"):
+        shutil.copytree(ROOT / d, tmp_path / d)
+    yaml = tmp_path / "raw/epa/synth8/vehicle.yaml"
+    yaml.write_text(yaml.read_text().replace("\n  etw:\n", "\n  fuel_economy:\n", 1)
+                    .replace('electrical_load_from: {value: "etw"', 'electrical_load_from: {value: "fuel_economy"'))
+    kit = load_kit("synth8", tmp_path)
+    assert "fuel_economy" in kit.config.test_weights
+    p = write(tmp_path / "fuel_economy_udds.csv", "test_id,time_s,voltage_V,current_A\nT1,0,14.0,30\nT1,1,14.1,31\n")
+    frame, _ = readers.read_files([p], "accessory_load", kit, {},
+                                  FileSource(path=p.name, from_name="{test_weight}_{cycle}.csv"))
+    assert set(frame["test_weight"]) == {"fuel_economy"} and set(frame["cycle"]) == {"udds"}
+
+
+def test_logs_in_several_files_each_from_zero(tmp_path):
+    """Two line-pressure logs each start at 0 s: two logs. Two coastdown days of one test weight: the message
+    names the file where the time restarts and the key that tells the runs apart; a duplicate across files
+    names both files' own lines."""
+    rows = "".join(f"{0.5 * k:.1f},2,{50 + k},{5 + 0.01 * k:.2f},0\n" for k in range(20))
+    a = write(tmp_path / "lp1.csv", "time_s,gear,engine_torque_Nm,line_pressure_bar,brake\n" + rows)
+    b = write(tmp_path / "lp2.csv", "time_s,gear,engine_torque_Nm,line_pressure_bar,brake\n" + rows)
+    frame, _ = readers.read_files([a, b], "line_pressure", None, {}, FileSource(path=[a.name, b.name]))
+    assert len(frame) == 40 and frame["engine_torque_Nm"].tolist() == 2 * [50.0 + k for k in range(20)]
+    days = []
+    for d in (1, 2):
+        text = "".join(f"{0.2 * k:.1f},{75 - 0.1 * k - 0.01 * d:.3f},8,etw\n" for k in range(60))
+        days.append(write(tmp_path / f"day{d}.csv", "time_s,vehicle_speed_mph,gear,test_weight\n" + text))
+    with pytest.raises(KitError) as e:
+        readers.read_files(days, "coastdown_drive", None, {}, FileSource(path=[p.name for p in days]))
+    msg = str(e.value)
+    assert msg.startswith(f"{days[1].as_posix()}, line 2, column 'time_s'"), msg
+    assert f"line 61 of {days[0].as_posix()} has 11.8" in msg and 'from_name: "day{run}.csv"' in msg
+    frame, _ = readers.read_files(days, "coastdown_drive", None, {},
+                                  FileSource(path=[p.name for p in days], from_name="day{run}.csv"))
+    assert frame.groupby("run").size().to_dict() == {1: 60, 2: 60}
+    up = write(tmp_path / "up.csv", "test_id,test_weight,cycle,bag_fuel_g,meter_fuel_g\nA,etw,udds,600,590\n"
+                                    "B,etw,udds,610,600\n")
+    down = write(tmp_path / "down.csv", "test_id,test_weight,cycle,bag_fuel_g,meter_fuel_g\nC,etw,hwfet,500,490\n"
+                                        "B,etw,udds,610,600\n")
+    with pytest.raises(KitError, match=rf"down\.csv, line 3, column 'test_id': expected one row per \(test_id\); "
+                                       rf"line 3 of {down.as_posix()} repeats line 3 of {up.as_posix()}"):
+        readers.read_files([up, down], "fuel_meter", None, {}, FileSource(path=[up.name, down.name]))
+
+
+def test_cubic_centimetre_spellings_are_volumes():
+    """1 cm³/min of a 0.75 kg/L fuel is 1e-3 L / 60 s x 750 g/L = 0.0125 g/s; 1 dm³/h is 1 L/h = 0.2083 g/s."""
+    for unit in ("cm3/min", "ccm/min", "cc/min", "cm³/min"):
+        assert units.is_volume_for("g_per_s", unit), unit
+        assert units.volume_to_mass(np.array([1.0]), "g_per_s", unit, 0.75)[1] == pytest.approx(0.0125, rel=1e-12)
+    assert units.volume_to_mass(np.array([1.0]), "g_per_s", "dm3/h", 0.75)[1] == pytest.approx(750 / 3600, rel=1e-12)
+    assert not units.is_volume_for("g_per_s", "kg/h")

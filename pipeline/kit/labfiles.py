@@ -571,7 +571,14 @@ def _merge(path, channels, where, signals, integer, time_channel, version, start
         held = x.dtype.kind in "biu" or name in integer or base in integer
         rate = (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 else None
         unit = s.unit or None
-        series[name] = (t, x, held, rate, unit, group, index)
+        invalid = getattr(s, "invalidation_bits", None)
+        invalid = None if invalid is None else np.asarray(invalid, dtype=bool)
+        if invalid is not None and invalid.any():
+            # MDF 4 marks samples the logger could not measure (a bus timeout, a sensor out of range): they
+            # hold no value, so they are missing, and so is every merged sample that reads them
+            x = x.astype(float)
+            x[invalid] = np.nan
+        series[name] = (t, x, held, rate, unit, group, index, int(invalid.sum()) if invalid is not None else 0)
     lo = max(v[0][0] for v in series.values())
     hi = min(v[0][-1] for v in series.values())
     if lo > hi:
@@ -585,15 +592,17 @@ def _merge(path, channels, where, signals, integer, time_channel, version, start
     units: dict[str, str | None] = {}
     info = {}
     for name in channels:
-        t, x, held, rate, unit, group, index = series[name]
+        t, x, held, rate, unit, group, index, n_invalid = series[name]
         if held:
             i = np.searchsorted(t, tb, side="right") - 1
             data[name] = x[i].astype(np.int64) if x.dtype.kind == "b" else x[i]
         else:
-            data[name] = np.interp(tb, t, x.astype(float))
+            data[name] = np.interp(tb, t, x.astype(float))  # NaN beside an invalid sample: not bridged
         units[name] = unit
         info[name] = {"group": group, "index": index, "unit": unit, "samples": int(len(t)),
                       "rate_Hz": None if rate is None else float(rate), "merge": "held" if held else "interpolated"}
+        if n_invalid:
+            info[name]["invalid_samples"] = n_invalid
     frame = pd.DataFrame(data, index=pd.RangeIndex(1, len(tb) + 1, name="sample"))
     meta = {"file": path.as_posix(), "format": "mdf", "version": version,
             "start_time": start.isoformat() if start is not None else None, "time_base": time_channel,

@@ -405,27 +405,50 @@ def _check_values(ctx: _FileContext, c, num: pd.Series, missing: pd.Series, cell
 
 
 
-def _check_rows(path: Path, spec: Spec, out: pd.DataFrame, kit: Kit | None) -> None:
-    """The contract's checks across rows: unique keys, increasing time, the file kind's own checks."""
+def _check_rows(path: Path, spec: Spec, out: pd.DataFrame, kit: Kit | None,
+                origin: Sequence[tuple[str, int, str]] | None = None) -> None:
+    """The contract's checks across rows: unique keys, increasing time, the file kind's own checks.
+
+    ``origin`` (the file and line of each row of files joined into one table) lets a kind without grouping
+    columns restart its time in each file: two line-pressure logs each from 0 s are two logs, not one
+    scrambled. Where a grouped kind's time restarts at a file's first row, the message says how to tell the
+    files' runs apart."""
+    def row(ix) -> str:  # a row as messages name it: its own file's line when files were joined
+        if origin:
+            file, line, word = origin[int(ix) - 1]
+            return f"{word} {line} of {file}"
+        return f"line {ix}"
+
     if spec.key:
         dup = out.duplicated(subset=list(spec.key), keep=False)
         if dup.any():
             first_ln = _first(dup)
             twin = out[dup & (out[list(spec.key)] == out.loc[first_ln, list(spec.key)]).all(axis=1)].index
-            raise KitError(path, f"one row per ({', '.join(spec.key)}); line {twin[1]} repeats line {twin[0]}",
+            raise KitError(path, f"one row per ({', '.join(spec.key)}); {row(twin[1])} repeats {row(twin[0])}",
                            column=spec.key[0], line=int(twin[1]),
                            found=tuple(out.loc[twin[1], list(spec.key)].tolist()))
     if spec.increasing:
         by = [c for c in spec.group if c in out]  # optional grouping columns may be absent
-        groups = [out] if not by else [g for _, g in out.groupby(by, sort=False)]
+        files = pd.Series([o[0] for o in origin], index=out.index) if origin else None
+        if by:
+            groups = [g for _, g in out.groupby(by, sort=False)]
+        elif files is not None and not spec.group:  # one log per file
+            groups = [g for _, g in out.groupby(files, sort=False)]
+        else:
+            groups = [out]
         for g in groups:
             t = g[spec.increasing].to_numpy(dtype=float)
             steps = np.diff(t)
             if (steps <= 0).any():
                 i = int(np.argmax(steps <= 0)) + 1
                 ln = int(g.index[i])
-                raise KitError(path, f"{spec.increasing} strictly increasing (line {int(g.index[i - 1])} has "
-                               f"{t[i - 1]:g})", column=spec.increasing, line=ln, found=float(t[i]))
+                hint = ""
+                if files is not None and files[g.index[i]] != files[g.index[i - 1]]:
+                    free = [c for c in spec.group if c not in ("test_weight",)] or list(spec.group)
+                    hint = (f"; the time restarts where {files[g.index[i]]} begins: give each file its own "
+                            f"{' and '.join(free)}, e.g. files: {spec.kind}: {{from_name: \"day{{{free[0]}}}.csv\"}}")
+                raise KitError(path, f"{spec.increasing} strictly increasing ({row(g.index[i - 1])} has "
+                               f"{t[i - 1]:g}){hint}", column=spec.increasing, line=ln, found=float(t[i]))
     if kit is not None:
         for check in spec.checks:
             check(out, kit, path)
@@ -440,11 +463,25 @@ def _label(path: Path, table: labtext.RawTable | None) -> str:
     return f"{path.as_posix()} (sheet '{sheet}')" if sheet else path.as_posix()
 
 
-def _from_name(path: Path, pattern: str, yaml_path: Path | None, kind: str) -> dict[str, str]:
-    """Columns a file's name gives (``files: <kind>: {from_name: "{test_id}_{cycle}.csv"}``)."""
+def _from_name(path: Path, pattern: str, yaml_path: Path | None, kind: str,
+               known: Mapping[str, Sequence[str]] | None = None) -> dict[str, str]:
+    """Columns a file's name gives (``files: <kind>: {from_name: "{test_id}_{cycle}.csv"}``).
+
+    A field whose values are known (``known``: the kit's test weights and cycles, a column's choices) matches
+    one of them first, so ``{test_weight}_{cycle}.csv`` splits ``fuel_economy_udds.csv`` at the right ``_``;
+    a name none of them fits is split as the pattern alone reads it (the shortest fields first)."""
     parts = re.split(r"(\{[A-Za-z_][A-Za-z0-9_]*\})", pattern)
-    regex = "".join(f"(?P<{p[1:-1]}>.+?)" if p.startswith("{") else re.escape(p) for p in parts)
-    m = re.fullmatch(regex, path.name)
+
+    def regex(with_known: bool) -> str:
+        def field(name: str) -> str:
+            values = (known or {}).get(name) if with_known else None
+            if values:
+                return f"(?P<{name}>{'|'.join(re.escape(v) for v in sorted(values, key=len, reverse=True))})"
+            return f"(?P<{name}>.+?)"
+        return "".join(field(p[1:-1]) if p.startswith("{") else re.escape(p) for p in parts)
+
+    m = re.fullmatch(regex(True), path.name) if known else None
+    m = m or re.fullmatch(regex(False), path.name)
     if m is None:
         raise KitError(yaml_path or path, f"files.{kind}.from_name: a pattern the file's name matches",
                        column=f"files.{kind}.from_name", found=f"{path.name} against {pattern!r}")
@@ -456,7 +493,10 @@ def _file_columns(path: Path, table: labtext.RawTable, source: FileSource, kit: 
     yaml_path = kit.yaml_path if kit is not None else None
     given: dict[str, str] = {}
     if source.from_name:
-        given.update(_from_name(path, source.from_name, yaml_path, kind))
+        known = {c.name: [str(v) for v in c.choices] for c in SPECS[kind].columns if c.choices}
+        if kit is not None:
+            known.update({"test_weight": list(kit.config.test_weights), "cycle": list(kit.config.cycles)})
+        given.update(_from_name(path, source.from_name, yaml_path, kind, known))
     for ours, key in source.from_metadata.items():
         if key not in table.metadata:
             close = difflib.get_close_matches(key, list(table.metadata), n=3, cutoff=0.5)
@@ -672,7 +712,7 @@ def read_files(paths: Sequence[str | Path], spec: Spec | str, kit: Kit | None = 
     if len(out) < spec.min_rows:
         raise KitError(label, f"at least {spec.min_rows} data rows", found=f"{len(out)} rows")
     try:
-        _check_rows(Path(label), spec, out, kit)
+        _check_rows(Path(label), spec, out, kit, origin if len(frames) > 1 else None)
     except KitError as e:
         raise (_relocate(e, origin) if len(frames) > 1 else e) from None
     known = {c.name for c in spec.columns}

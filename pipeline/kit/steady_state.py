@@ -439,7 +439,9 @@ def find_steady_points(log: pd.DataFrame, *, hold: Sequence[str], monitor: Seque
     Notes
     -----
     With Δt the median sample interval and m the samples in half the minimum
-    window:
+    window (at least :data:`MIN_HALF_WINDOW_SAMPLES`, else the log is refused:
+    with m = 2, a 1 Hz log under the 5 s default, noise split holds into two
+    points):
 
     1. *Quiet*: a sample is quiet when, for every held channel x with band
        b(x), the means of the m samples before and after it differ by at most
@@ -499,7 +501,15 @@ def find_steady_points(log: pd.DataFrame, *, hold: Sequence[str], monitor: Seque
     hold, monitor, setpoints = tuple(hold), tuple(monitor), tuple(setpoints)
     t, lines = _check_log(log, time_col, hold, monitor, setpoints, file)
     dt = float(np.median(np.diff(t)))
-    m = max(2, round(criteria.min_window_s / 2 / dt))
+    if round(criteria.min_window_s / 2 / dt) < MIN_HALF_WINDOW_SAMPLES:
+        # too few samples per half window: step 1's means of m samples are noise, the blip rule (m/2) never
+        # applies, and one hold splits into two points (seen at 1 Hz with the 5 s default)
+        raise KitError(file, f"a stand log with at least {2 * MIN_HALF_WINDOW_SAMPLES} samples in the minimum steady "
+                             f"window: log at {2 * MIN_HALF_WINDOW_SAMPLES / criteria.min_window_s:g} Hz or faster, or "
+                             f"state files: <kind>: {{steady: {{min_window_s: {2 * MIN_HALF_WINDOW_SAMPLES * dt:g}}}}} "
+                             "in vehicle.yaml", column=time_col,
+                       found=f"{criteria.min_window_s:g} s at {1 / dt:g} Hz: {criteria.min_window_s / dt:g} samples")
+    m = round(criteria.min_window_s / 2 / dt)
     x = np.vstack([log[ch].to_numpy(dtype=float) for ch in hold])
     starts = _setpoint_starts(log, setpoints)
     quiet = _quiet(x, hold, m, criteria)
@@ -522,6 +532,10 @@ def find_steady_points(log: pd.DataFrame, *, hold: Sequence[str], monitor: Seque
         raise KitError(file, "at least one steady window in the stand log",
                        line=windows[0]["first_line"] if windows else None, found=found)
     return SteadyPoints(_average(log, accepted, time_col, setpoints), windows, criteria.model_dump(), file)
+
+
+#: the fewest samples in half the minimum window (m): below it step 1 cannot tell noise from a ramp
+MIN_HALF_WINDOW_SAMPLES = 5
 
 
 def _average(log, accepted, time_col, setpoints) -> pd.DataFrame:
