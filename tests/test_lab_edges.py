@@ -390,3 +390,38 @@ def test_cubic_centimetre_spellings_are_volumes():
         assert units.volume_to_mass(np.array([1.0]), "g_per_s", unit, 0.75)[1] == pytest.approx(0.0125, rel=1e-12)
     assert units.volume_to_mass(np.array([1.0]), "g_per_s", "dm3/h", 0.75)[1] == pytest.approx(750 / 3600, rel=1e-12)
     assert not units.is_volume_for("g_per_s", "kg/h")
+
+
+def test_a_neutral_hold_in_a_stand_log_is_set_aside_and_listed(tmp_path):
+    """A spin-loss log that holds neutral (gear 0) between its gear-1 points: the contract has no gear 0, so the
+    window is set aside with its reason; the log was refused whole before."""
+    from kitgen.export_logs import stand_log
+    import pandas as pd
+
+    points = pd.DataFrame({"gear": [1, 0, 1], "oil_temp_C": [40.0, 40.0, 40.0], "line_pressure_bar": [6.0, 6.0, 6.0],
+                           "input_speed_rpm": [500.0, 800.0, 1500.0], "loss_torque_Nm": [1.5, 1.0, 3.5]})
+    p = tmp_path / "spin.csv"
+    stand_log(points, hold=["input_speed_rpm"], seed=1).to_csv(p, index=False)
+    frame, meta = readers.read_csv(p, "trans_spin_loss", None, {}, FileSource(path=p.name))
+    assert frame["gear"].tolist() == [1, 1]
+    assert frame["input_speed_rpm"].round(-2).tolist() == [500.0, 1500.0]
+    windows = meta["sources"][0]["steady"]["windows"]
+    aside = [w for w in windows if w["status"] == "set aside"]
+    assert len(aside) == 1 and aside[0]["reason"] == "gear 0 (neutral): no gear of the contract"
+    assert round(aside[0]["mean"]["input_speed_rpm"], -2) == 800.0
+
+
+def test_files_in_different_units_keep_each_files_unit_in_the_audit_trail(tmp_path):
+    """2000 rpm in one file and 2000 rpm written as 209.43951 rad/s (2000 x 2 pi / 60) in the other: both read as
+    2000 rpm, and the trail gives each file's unit, not the last file's alone."""
+    a = write(tmp_path / "wot_a.csv", "Speed [mph],Gear,Engine Speed [rpm],Torque [Nm],Throttle [%]\n"
+                                      "20,2,2000,150,99\n30,2,3000,160,99\n")
+    b = write(tmp_path / "wot_b.csv", "Speed [mph];Gear;Engine Speed [rad/s];Torque [Nm];Throttle [%]\n"
+                                      "20;3;209,43951;150,5;99\n30;3;314,15927;161,5;99\n")
+    cols = {"vehicle_speed_mph": ColumnMap(name="Speed"), "gear": ColumnMap(name="Gear"),
+            "engine_speed_rpm": ColumnMap(name="Engine Speed"), "engine_torque_Nm": ColumnMap(name="Torque"),
+            "throttle_pct": ColumnMap(name="Throttle")}
+    frame, meta = readers.read_files([a, b], "wot_dyno", None, cols, FileSource(path=[a.name, b.name]))
+    np.testing.assert_allclose(frame["engine_speed_rpm"], [2000.0, 3000.0, 2000.0, 3000.0], rtol=1e-7)  # 8 digits written
+    assert meta["units"]["engine_speed_rpm"] == ["rpm", "rad/s"]
+    assert meta["units"]["engine_torque_Nm"] == "Nm"

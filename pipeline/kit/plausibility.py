@@ -462,6 +462,8 @@ def _unit_hint(b: Bound, df, kit, others, meta, kind: str, other_metas: Mapping 
             continue
         ours = units.unit_of(col)
         declared = (m.get("units") or {}).get(col)
+        if isinstance(declared, list):  # files in different units: no one mistake explains them
+            continue
         for cand in MISTAKES.get(ours, ()):
             if declared and units.conversion(ours, declared) == units.conversion(ours, cand):
                 continue

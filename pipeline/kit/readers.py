@@ -599,12 +599,21 @@ def _steady_points(ctx: _FileContext, log: pd.DataFrame, source: FileSource):
     present = {k: tuple(c for c in v if c in log.columns) for k, v in roles.items()}
     result = steady_state.find_steady_points(log, criteria=criteria, file=ctx.label, **present)
     points = result.points
-    record = {"criteria": result.criteria, "windows": result.windows,
-              "accepted": int(sum(w["status"] == "accepted" for w in result.windows)),
-              "rejected": int(sum(w["status"] != "accepted" for w in result.windows))}
     for c in ctx.spec.columns:  # averaging made floats of whole-number set points
         if c.name in points.columns and c.dtype == "int":
             points[c.name] = points[c.name].round().astype("Int64")
+    if any(c.gear for c in ctx.spec.columns if c.name in points.columns):
+        # a stand holds neutral between gears (its drag, a warm-up): no gear of the contract, so the window is
+        # set aside and listed, where a gear the transmission does not have stays an error (the range check)
+        neutral = points["gear"].eq(0).fillna(False).to_numpy(dtype=bool)
+        lines = {int(i) for i in points.index[neutral]}
+        for w in result.windows:
+            if w["status"] == "accepted" and w["first_line"] in lines:
+                w["status"], w["reason"] = "set aside", "gear 0 (neutral): no gear of the contract"
+        points = points[~neutral]
+    record = {"criteria": result.criteria, "windows": result.windows,
+              "accepted": int(sum(w["status"] == "accepted" for w in result.windows)),
+              "rejected": int(sum(w["status"] != "accepted" for w in result.windows))}
     if ctx.spec.kind == "engine_map" and {"kind", "fuel_g_per_s"} <= set(points.columns):
         # a motoring hold's fuel meter reads its zero noise: within the drift floor that is the kit's 0 g/s
         # (injectors off); beyond it the motoring row's own check names the point
@@ -686,7 +695,7 @@ def read_files(paths: Sequence[str | Path], spec: Spec | str, kit: Kit | None = 
     paths = [Path(p) for p in paths]
     source = source or FileSource(path=[p.name for p in paths] if len(paths) > 1 else paths[0].name)
     column_map = dict(column_map or {})
-    frames, infos, origin = [], [], []
+    frames, infos, origin, per_file = [], [], [], []
     renamed, their_units = {}, {}
     for path in paths:
         out, ren, units_, info = _read_one(path, spec, kit, column_map, source, None if len(paths) == 1 else 1)
@@ -697,7 +706,11 @@ def read_files(paths: Sequence[str | Path], spec: Spec | str, kit: Kit | None = 
         infos.append(info)
         origin += [(label, int(i), word) for i in out.index]
         renamed.update(ren)
-        their_units.update(units_)
+        per_file.append(units_)
+    # one unit per column, or, where the files state it differently (rpm in one, rad/s in another), each file's
+    for ours in dict.fromkeys(o for u in per_file for o in u):
+        each = [u.get(ours) for u in per_file]
+        their_units[ours] = each[0] if len(set(each)) == 1 else each
     if len(frames) == 1:
         out = frames[0]
         label = origin[0][0] if origin else paths[0].as_posix()

@@ -192,10 +192,10 @@ class SteadyPoints:
     file: str = ""
 
     def events(self) -> list[Event]:
-        """One ``dropped`` audit event per rejected window."""
+        """One ``dropped`` audit event per window not used: rejected, or set aside by the reader (neutral)."""
         return [Event("dropped", f"{self.file} lines {w['first_line']}-{w['last_line']} "
                                  f"({w['start_s']:.1f}-{w['end_s']:.1f} s)", w["reason"], w)
-                for w in self.windows if w["status"] == "rejected"]
+                for w in self.windows if w["status"] != "accepted"]
 
 
 def _moving_mean(x: np.ndarray, n: int) -> np.ndarray:
