@@ -313,24 +313,26 @@ def test_an_mdf_samples_invalidation_bits_make_it_missing(tmp_path):
     np.testing.assert_allclose(frame["EngTrq"].dropna(), 60.0 + 10.0 * np.sin(t[~invalid]))
 
 
-def test_a_stand_log_too_slow_for_its_steady_window_is_refused():
-    """At 1 Hz the 5 s default window holds 5 samples: noise split one hold into two points before."""
+def test_a_stand_log_too_slow_for_its_steady_window_has_it_widened_and_says_so():
+    """At 1 Hz the 5 s default window holds 5 samples: noise split one hold into two points before (6 points from
+    the probe's 4 holds). The window is widened to 10 samples, never a hold split, and the trail says why."""
     from kitgen.export_logs import stand_log
-    from pipeline.kit.steady_state import SteadyCriteria, find_steady_points
+    from pipeline.kit.steady_state import find_steady_points
     import pandas as pd
 
-    points = pd.DataFrame({"gear": [1, 1], "oil_temp_C": [40.0, 40.0], "line_pressure_bar": [6.0, 6.0],
-                           "input_speed_rpm": [500.0, 1500.0], "loss_torque_Nm": [1.5, 3.5]})
-    slow = stand_log(points, hold=["input_speed_rpm"], rate_Hz=1.0, hold_s=60.0, seed=1)
+    points = pd.DataFrame({"gear": [1, 1, 1, 1], "oil_temp_C": [40.0] * 4, "line_pressure_bar": [6.0] * 4,
+                           "input_speed_rpm": [500.0, 1000.0, 1500.0, 2000.0], "loss_torque_Nm": [1.5, 2.5, 3.2, 3.9]})
     kw = dict(hold=["input_speed_rpm"], monitor=["loss_torque_Nm", "oil_temp_C", "line_pressure_bar"],
               setpoints=["gear"], file="spin.csv")
-    with pytest.raises(KitError, match=r"spin\.csv, column 'time_s': expected a stand log with at least 10 samples.*"
-                                       r"min_window_s: 10.*found '5 s at 1 Hz: 5 samples'"):
-        find_steady_points(slow, **kw)
-    assert len(find_steady_points(slow, criteria=SteadyCriteria(min_window_s=10.0, max_window_s=15.0), **kw)
-               .points) <= 2  # the window the message offers reads it, and never splits a hold
-    fast = stand_log(points, hold=["input_speed_rpm"], rate_Hz=10.0, hold_s=60.0, seed=1)
-    assert find_steady_points(fast, **kw).points["input_speed_rpm"].round(-2).tolist() == [500.0, 1500.0]
+    for seed in range(8):
+        slow = find_steady_points(stand_log(points, hold=["input_speed_rpm"], rate_Hz=1.0, hold_s=60.0, seed=seed), **kw)
+        speeds = slow.points["input_speed_rpm"].round(-2).tolist()
+        assert len(speeds) == len(set(speeds)) and set(speeds) <= {500.0, 1000.0, 1500.0, 2000.0}, (seed, speeds)
+        assert slow.min_window_raised["stated_s"] == 5.0 and slow.min_window_raised["used_s"] == 10.0
+        assert slow.criteria["min_window_s"] == 10.0
+    fast = find_steady_points(stand_log(points, hold=["input_speed_rpm"], rate_Hz=10.0, hold_s=60.0, seed=1), **kw)
+    assert fast.min_window_raised is None and fast.criteria["min_window_s"] == 5.0
+    assert fast.points["input_speed_rpm"].round(-2).tolist() == [500.0, 1000.0, 1500.0, 2000.0]
 
 
 def test_a_file_name_field_takes_a_known_value_with_its_underscore(tmp_path):

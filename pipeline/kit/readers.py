@@ -614,6 +614,8 @@ def _steady_points(ctx: _FileContext, log: pd.DataFrame, source: FileSource):
     record = {"criteria": result.criteria, "windows": result.windows,
               "accepted": int(sum(w["status"] == "accepted" for w in result.windows)),
               "rejected": int(sum(w["status"] != "accepted" for w in result.windows))}
+    if result.min_window_raised:
+        record["min_window_raised"] = result.min_window_raised
     if ctx.spec.kind == "engine_map" and {"kind", "fuel_g_per_s"} <= set(points.columns):
         # a motoring hold's fuel meter reads its zero noise: within the drift floor that is the kit's 0 g/s
         # (injectors off); beyond it the motoring row's own check names the point

@@ -184,12 +184,15 @@ class SteadyPoints:
         The criteria used (:class:`SteadyCriteria` as a dict).
     file : str
         The log, as the user would find it.
+    min_window_raised : dict or None
+        Where the log was too slow for the stated minimum window: ``stated_s``, ``used_s`` and ``reason``.
     """
 
     points: pd.DataFrame
     windows: list[dict[str, Any]]
     criteria: dict[str, float]
     file: str = ""
+    min_window_raised: dict[str, Any] | None = None
 
     def events(self) -> list[Event]:
         """One ``dropped`` audit event per window not used: rejected, or set aside by the reader (neutral)."""
@@ -439,8 +442,9 @@ def find_steady_points(log: pd.DataFrame, *, hold: Sequence[str], monitor: Seque
     Notes
     -----
     With Δt the median sample interval and m the samples in half the minimum
-    window (at least :data:`MIN_HALF_WINDOW_SAMPLES`, else the log is refused:
-    with m = 2, a 1 Hz log under the 5 s default, noise split holds into two
+    window (at least :data:`MIN_HALF_WINDOW_SAMPLES`: a slower log has its
+    minimum window widened to that, and ``min_window_raised`` says so; with
+    m = 2, a 1 Hz log under the 5 s default, noise split holds into two
     points):
 
     1. *Quiet*: a sample is quiet when, for every held channel x with band
@@ -501,14 +505,18 @@ def find_steady_points(log: pd.DataFrame, *, hold: Sequence[str], monitor: Seque
     hold, monitor, setpoints = tuple(hold), tuple(monitor), tuple(setpoints)
     t, lines = _check_log(log, time_col, hold, monitor, setpoints, file)
     dt = float(np.median(np.diff(t)))
+    raised = None
     if round(criteria.min_window_s / 2 / dt) < MIN_HALF_WINDOW_SAMPLES:
         # too few samples per half window: step 1's means of m samples are noise, the blip rule (m/2) never
-        # applies, and one hold splits into two points (seen at 1 Hz with the 5 s default)
-        raise KitError(file, f"a stand log with at least {2 * MIN_HALF_WINDOW_SAMPLES} samples in the minimum steady "
-                             f"window: log at {2 * MIN_HALF_WINDOW_SAMPLES / criteria.min_window_s:g} Hz or faster, or "
-                             f"state files: <kind>: {{steady: {{min_window_s: {2 * MIN_HALF_WINDOW_SAMPLES * dt:g}}}}} "
-                             "in vehicle.yaml", column=time_col,
-                       found=f"{criteria.min_window_s:g} s at {1 / dt:g} Hz: {criteria.min_window_s / dt:g} samples")
+        # applies, and one hold splits into two points (seen at 1 Hz with the 5 s default): the window is
+        # widened to the fewest samples the test needs, and the audit trail says so
+        used = 2 * MIN_HALF_WINDOW_SAMPLES * dt
+        raised = {"stated_s": criteria.min_window_s, "used_s": used,
+                  "reason": f"{criteria.min_window_s:g} s holds {criteria.min_window_s / dt:g} samples at {1 / dt:g} "
+                            f"Hz; the quiet test needs {2 * MIN_HALF_WINDOW_SAMPLES} (with fewer, noise splits one "
+                            "hold into two points)"}
+        criteria = criteria.model_copy(update={"min_window_s": used,
+                                               "max_window_s": max(criteria.max_window_s, used)})
     m = round(criteria.min_window_s / 2 / dt)
     x = np.vstack([log[ch].to_numpy(dtype=float) for ch in hold])
     starts = _setpoint_starts(log, setpoints)
@@ -531,7 +539,7 @@ def find_steady_points(log: pd.DataFrame, *, hold: Sequence[str], monitor: Seque
                  if windows else "no hold of the held channels " + ", ".join(hold))
         raise KitError(file, "at least one steady window in the stand log",
                        line=windows[0]["first_line"] if windows else None, found=found)
-    return SteadyPoints(_average(log, accepted, time_col, setpoints), windows, criteria.model_dump(), file)
+    return SteadyPoints(_average(log, accepted, time_col, setpoints), windows, criteria.model_dump(), file, raised)
 
 
 #: the fewest samples in half the minimum window (m): below it step 1 cannot tell noise from a ramp
