@@ -427,3 +427,26 @@ def test_files_in_different_units_keep_each_files_unit_in_the_audit_trail(tmp_pa
     np.testing.assert_allclose(frame["engine_speed_rpm"], [2000.0, 3000.0, 2000.0, 3000.0], rtol=1e-7)  # 8 digits written
     assert meta["units"]["engine_speed_rpm"] == ["rpm", "rad/s"]
     assert meta["units"]["engine_torque_Nm"] == "Nm"
+
+
+def test_a_cell_formatted_as_a_percentage_reads_as_the_percentage_shown(tmp_path):
+    """Excel stores 20 % as 0.2 under a percent format; the lab's number, and the header's [%], is 20."""
+    import openpyxl
+
+    wb = openpyxl.Workbook()
+    ws = wb.active
+    ws.title = "Data"
+    ws.append(["Speed [rpm]", "Torque [Nm]", "Fuel [g/s]", "Throttle [%]", "Kind"])
+    for row in [(1500, 45.5, 1.25, 0.2, "map"), (2000, 80.25, 2.5, 0.45, "map"), (2500, 90, 3, 1, "full_load")]:
+        ws.append(row)
+    for r in range(2, 5):
+        ws.cell(row=r, column=4).number_format = "0%" if r < 4 else "0.00%"
+    ws.cell(row=2, column=2).number_format = "0.00"  # another format: untouched
+    wb.save(tmp_path / "m.xlsx")
+    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
+            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
+            "kind": ColumnMap(name="Kind")}
+    frame, meta = readers.read_csv(tmp_path / "m.xlsx", "engine_map", None, cols, FileSource(path="m.xlsx"))
+    assert frame["throttle_pct"].tolist() == [20.0, 45.0, 100.0]
+    assert frame["torque_Nm"].tolist() == [45.5, 80.25, 90.0] and frame["fuel_g_per_s"].tolist() == [1.25, 2.5, 3.0]
+    assert meta["sources"][0]["read_as"]["percent_cells_as_shown"] == 3

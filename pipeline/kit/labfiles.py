@@ -17,7 +17,9 @@ sheet or channel) and what was expected.
 Decisions
 ---------
 * Workbook cells as text: numbers with ``repr`` (so ``float(text)`` gives back
-  the stored double exactly; whole numbers below 2**53 without ``.0``),
+  the stored double exactly; whole numbers below 2**53 without ``.0``), a
+  number formatted as a percentage as the percentage Excel shows (0.2 as
+  ``20``, to 15 significant digits; ``meta["percent_cells"]`` counts them),
   booleans as ``"1"``/``"0"`` (the kit's own flags, e.g. ``brake``, are 0/1),
   dates and date-times as ISO 8601 (``2013-05-02``, ``2013-05-02T10:30:00``),
   times of day as ``HH:MM:SS[.ffffff]``, durations as ISO 8601 durations in
@@ -390,7 +392,13 @@ def workbook_rows(path: str | Path, sheet: str | None = None, *,
             raise
         except (KeyError, zipfile.BadZipFile, OSError, ValueError, EOFError) as e:
             raise KitError(path, expected, column=sheet, found=f"sheet '{part}' unreadable ({_one_line(e)})") from None
+        percent_styles = _has_percent_styles(path, zf)
     cells = _calamine_sheet(path, sheet, expected)
+    percent = _percent_cells(path, sheet) if percent_styles else set()
+    for i, j in percent:  # Excel shows 0.2 formatted as a percentage as 20 %: the lab's number is 20
+        if i < len(cells) and j < len(cells[i]) and isinstance(cells[i][j], (int, float)) \
+                and not isinstance(cells[i][j], bool):
+            cells[i][j] = float(f"{cells[i][j] * 100.0:.15g}")
     rows = [[_cell_text(v) for v in r] for r in cells]
     while rows and not any(rows[-1]):
         rows.pop()
@@ -398,7 +406,38 @@ def workbook_rows(path: str | Path, sheet: str | None = None, *,
     rows = [(r + [""] * (width - len(r)))[:width] for r in rows]
     meta = {"file": path.as_posix(), "format": "xlsx", "sheet": sheet, "sheets": names,
             "n_rows": len(rows), "n_columns": width}
+    if percent:
+        meta["percent_cells"] = len(percent)
     return rows, meta
+
+
+def _has_percent_styles(path: Path, zf: zipfile.ZipFile) -> bool:
+    """Whether the workbook's styles may format a cell as a percentage (built-in formats 9 and 10, or a
+    format code with ``%``): a quick look at ``xl/styles.xml``, so most workbooks skip the cell-by-cell pass."""
+    name = next((n for n in zf.namelist() if n.lower() == "xl/styles.xml"), None)
+    if name is None:
+        return False
+    styles = _read_part(path, zf, name)
+    return b"%" in styles or b'numFmtId="9"' in styles or b'numFmtId="10"' in styles
+
+
+def _percent_cells(path: Path, sheet: str) -> set[tuple[int, int]]:
+    """``(row, column)`` (0-based, from A1) of the numeric cells of a sheet formatted as a percentage.
+
+    python-calamine gives no number formats; openpyxl does (read-only, so a large sheet streams)."""
+    import openpyxl
+
+    book = openpyxl.load_workbook(path, read_only=True, data_only=True)
+    try:
+        found = set()
+        for row in book[sheet].iter_rows():
+            for cell in row:
+                value, fmt = getattr(cell, "value", None), getattr(cell, "number_format", None) or ""
+                if isinstance(value, (int, float)) and not isinstance(value, bool) and "%" in fmt.replace("\\%", ""):
+                    found.add((cell.row - 1, cell.column - 1))
+        return found
+    finally:
+        book.close()
 
 
 def _calamine_sheet(path: Path, sheet: str, expected: str) -> list[list]:

@@ -87,7 +87,9 @@ def raw_table(path: Path, source: FileSource | None = None, channels: Sequence[s
         try:
             return labtext.table_from_rows(path, rows, header_line=d.header_line, units_row=d.units_row,
                                            decimal=d.decimal or ".", thousands=d.thousands, word="row",
-                                           where={"format": "xlsx workbook", "sheet": info.get("sheet")},
+                                           where={"format": "xlsx workbook", "sheet": info.get("sheet"),
+                                                  **({"percent_cells_as_shown": info["percent_cells"]}
+                                                     if "percent_cells" in info else {})},
                                            written_numbers=False)
         except KitError as e:  # the table's layout: named by the sheet, counted in rows
             raise KitError(f"{path.as_posix()} (sheet '{info.get('sheet')}')", e.expected, column=e.column,
