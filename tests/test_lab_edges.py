@@ -25,6 +25,13 @@ DE = {"speed_rpm": ColumnMap(name="Drehzahl"), "torque_Nm": ColumnMap(name="Mome
 DE_HEADER = "Drehzahl [1/min];Moment [Nm];Kraftstoff [g/h];Drosselklappe [%];Messart\n"
 
 
+def en_columns(speed: str = "Speed") -> dict:
+    """The engine map's columns in an English-speaking lab's names (units in the header)."""
+    return {"speed_rpm": ColumnMap(name=speed), "torque_Nm": ColumnMap(name="Torque"),
+            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
+            "kind": ColumnMap(name="Kind")}
+
+
 def write(path: Path, text: str, encoding: str = "utf-8") -> Path:
     path.write_bytes(text.encode(encoding))
     return path
@@ -118,9 +125,7 @@ def test_an_angle_is_no_percentage():
 def test_a_throttle_angle_column_is_refused_naming_the_file_and_column(tmp_path):
     p = write(tmp_path / "m.csv", "Speed [rpm],Torque [Nm],Fuel [g/s],Throttle [deg],Kind\n"
                                   "1500,45.5,1.25,20,map\n2000,80.25,2.5,45,map\n2500,90,3,60,full_load\n")
-    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
-            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
-            "kind": ColumnMap(name="Kind")}
+    cols = en_columns()
     with pytest.raises(KitError) as e:
         read(p, columns=cols)
     assert str(e.value).startswith(p.as_posix()) and "'throttle_pct'" in str(e.value) and "is an angle" in str(e.value)
@@ -145,9 +150,7 @@ def test_a_units_row_and_a_header_may_spell_one_unit_two_ways(tmp_path):
     """``rpm`` in the header and ``1/min`` in the units row are one unit (docs/kit.md); ``Nm`` under ``rpm`` is not."""
     head = "Speed [rpm],Torque [Nm],Fuel [g/s],Throttle [%],Kind\n"
     body = "1500,45.5,1.25,20,map\n2000,80.25,2.5,40,map\n2500,90,3,100,full_load\n"
-    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
-            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
-            "kind": ColumnMap(name="Kind")}
+    cols = en_columns()
     m = read(write(tmp_path / "a.csv", head + "1/min,N.m,g/s,%,-\n" + body), columns=cols)
     assert m["speed_rpm"].tolist() == [1500.0, 2000.0, 2500.0] and m["torque_Nm"].tolist() == [45.5, 80.25, 90.0]
     with pytest.raises(KitError, match=r"line 2.*one unit for column 'Speed \[rpm\]'.*found 'Nm'"):
@@ -187,9 +190,7 @@ def test_a_table_that_starts_in_the_second_column_is_read(tmp_path):
     """A line-leading delimiter, and a sheet whose table starts in B1 under a title in A1."""
     import openpyxl
 
-    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
-            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
-            "kind": ColumnMap(name="Kind")}
+    cols = en_columns()
     p = write(tmp_path / "m.csv", ",Speed [rpm],Torque [Nm],Fuel [g/s],Throttle [%],Kind\n"
                                   ",1500,45.5,1.25,20,map\n,2000,80.25,2.5,40,map\n,2500,90,3,100,full_load\n")
     m = read(p, columns=cols)
@@ -213,9 +214,7 @@ def test_a_header_with_a_quoted_line_break_keeps_the_line_numbers(tmp_path):
     """The header spans lines 1-2, so the third data row, with the bad kind, is line 5 of the file."""
     p = write(tmp_path / "m.csv", '"Engine Speed\n[rpm]",Torque [Nm],Fuel [g/s],Throttle [%],Kind\n'
                                   "1500,45.5,1.25,20,map\n2000,80.25,2.5,45,full_load\n2500,-10.5,0,0,bogus\n")
-    cols = {"speed_rpm": ColumnMap(name="Engine Speed"), "torque_Nm": ColumnMap(name="Torque"),
-            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
-            "kind": ColumnMap(name="Kind")}
+    cols = en_columns(speed="Engine Speed")
     with pytest.raises(KitError, match=r"line 5, column 'kind'.*found 'bogus'"):
         read(p, columns=cols)
 
@@ -234,9 +233,7 @@ def test_a_workbooks_layout_error_names_the_sheet_and_counts_rows(tmp_path):
 
 def test_a_trailing_delimiter_on_the_data_lines_or_the_header_only(tmp_path):
     """Spreadsheet exports end some lines with a delimiter: the data lines only, or the header only."""
-    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
-            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
-            "kind": ColumnMap(name="Kind")}
+    cols = en_columns()
     head = "Speed [rpm],Torque [Nm],Fuel [g/s],Throttle [%],Kind"
     rows = ["1500,45.5,1.25,20,map", "2000,80.25,2.5,40,map", "2500,90,3,100,full_load"]
     for name, text in [("data.csv", head + "\n" + "".join(r + ",\n" for r in rows)),
@@ -257,9 +254,7 @@ def test_a_sheets_text_decimal_comma_is_named_with_the_key_that_reads_it(tmp_pat
                           "Fuel": ["1,25", "2,5", "3"], "Throttle": ["20", "40", "100"],
                           "Kind": ["map", "map", "full_load"]})
     p = write_xlsx(tmp_path / "m.xlsx", frame)
-    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
-            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
-            "kind": ColumnMap(name="Kind")}
+    cols = en_columns()
     with pytest.raises(KitError, match=r"row 2, column 'torque_Nm'.*decimal: ','.*found '45,5'"):
         read(p, columns=cols)
     assert read(p, columns=cols, decimal=",")["torque_Nm"].tolist() == [45.5, 80.25, 90.0]
@@ -443,9 +438,7 @@ def test_a_cell_formatted_as_a_percentage_reads_as_the_percentage_shown(tmp_path
         ws.cell(row=r, column=4).number_format = "0%" if r < 4 else "0.00%"
     ws.cell(row=2, column=2).number_format = "0.00"  # another format: untouched
     wb.save(tmp_path / "m.xlsx")
-    cols = {"speed_rpm": ColumnMap(name="Speed"), "torque_Nm": ColumnMap(name="Torque"),
-            "fuel_g_per_s": ColumnMap(name="Fuel"), "throttle_pct": ColumnMap(name="Throttle"),
-            "kind": ColumnMap(name="Kind")}
+    cols = en_columns()
     frame, meta = readers.read_csv(tmp_path / "m.xlsx", "engine_map", None, cols, FileSource(path="m.xlsx"))
     assert frame["throttle_pct"].tolist() == [20.0, 45.0, 100.0]
     assert frame["torque_Nm"].tolist() == [45.5, 80.25, 90.0] and frame["fuel_g_per_s"].tolist() == [1.25, 2.5, 3.0]
