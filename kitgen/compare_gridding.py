@@ -66,11 +66,35 @@ KITS: dict[str, tuple[str | None, int | str | None]] = {
     "na-3.5 no noise": ("na-3.5", NO_NOISE),
 }
 
+#: the same engines on the test plan the study's lessons ask for (BRIEF: "map idle, loaded idle and zero
+#: torque at every speed"): a mapped speed at the kit's idle speed and the lowest load set point at 0 Nm.
+#: Not in the default set (``--kits`` names them): they show what the gridding does where the stand
+#: has measured the region the cycles run in, against the default plan's extrapolation below 1000 rpm
+#: and below the lowest load step
+LESSON_PLAN = "lesson plan"
+LESSON_KITS: dict[str, str] = {f"{kit} {LESSON_PLAN}": kit for kit in
+                               ("synth8", "synth8 no noise", "turbo-1.5", "turbo-1.5 no noise", "na-3.5",
+                                "na-3.5 no noise")}
+
+
+def lesson_plan(p: dict) -> dict:
+    """``p`` with the study's lesson in its engine test plan (:data:`LESSON_KITS`): the idle speed mapped
+    (below the lowest mapped speed) and the lowest load set point at 0 Nm."""
+    speeds, idle = list(p["map_speeds_rpm"]), p["idle_speed_rpm"]
+    return {**p, "map_speeds_rpm": ([idle] if idle < min(speeds) else []) + speeds, "map_min_torque_Nm": 0.0}
+
+
+def kit_variant(name: str) -> str | None:
+    """The ``kitgen.synthetic`` variant of a kit of :data:`KITS` or :data:`LESSON_KITS`."""
+    return KITS[LESSON_KITS.get(name, name)][0]
+
 
 def kit_table(name: str) -> dict:
-    """The parameter table of a kit of :data:`KITS`."""
+    """The parameter table of a kit of :data:`KITS` or :data:`LESSON_KITS`."""
     from kitgen import synthetic as syn
 
+    if name in LESSON_KITS:
+        return lesson_plan(kit_table(LESSON_KITS[name]))
     variant, seed = KITS[name]
     p = syn.variant(variant)
     if seed == NO_NOISE:
@@ -103,9 +127,8 @@ def build_kit(project: Path, name: str, cycles_mirror: str | None) -> dict:
     from kitgen import synthetic as syn
     from kitgen import truth
 
-    variant, _ = KITS[name]
     p = kit_table(name)
-    syn.generate(project, p, variant=variant)
+    syn.generate(project, p, variant=kit_variant(name))
     snakemake = str(Path(sys.executable).with_name("snakemake"))
     targets = [f"derived/{VEHICLE}/{t}" for t in TARGETS] + [f"derived/cycles/{c}.csv"
                                                             for c in ("udds", "hwfet", "us06", "la92")]
@@ -402,7 +425,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m kitgen.compare_gridding", description=__doc__.splitlines()[0])
     parser.add_argument("--cycles-mirror", default=None, help="folder of EPA schedules (udds.csv, ...)")
     parser.add_argument("--methods", nargs="+", default=list(GRIDDING_METHODS), choices=list(GRIDDING_METHODS))
-    parser.add_argument("--kits", nargs="+", default=list(KITS), choices=list(KITS))
+    parser.add_argument("--kits", nargs="+", default=list(KITS), choices=[*KITS, *LESSON_KITS])
     parser.add_argument("--out", type=Path, default=None, help="write the tables as <out>_map.csv, <out>_mpg.csv")
     args = parser.parse_args(argv)
     mirror = str(Path(args.cycles_mirror).resolve()) if args.cycles_mirror else None

@@ -84,3 +84,28 @@ def test_summary_scores_steady_phases_apart_from_knife_edges():
     assert row["knife_edge_phases"] == 1
     assert row["steady_swap_worst_pct"] == pytest.approx(-0.04)
     assert row["steady_swap_mean_pct"] == pytest.approx(-0.01)
+
+
+@pytest.mark.parametrize("kit", ["synth8 no noise lesson plan", "turbo-1.5 no noise lesson plan",
+                                 "na-3.5 no noise lesson plan"])
+def test_lesson_plan_maps_idle_and_zero_torque_at_every_speed(kit):
+    """The BRIEF's lesson ("map idle, loaded idle and zero torque at every speed") as a test plan: without
+    set-point noise, the engine dyno writes part-load points at the kit's own idle speed (700 rpm in each
+    table, below the default plan's lowest 1000 rpm) and a 0 Nm point at every mapped speed; the rest of
+    the default plan is kept (its speeds follow the idle speed, and its first load set point above 0 Nm is the
+    table's own load step)."""
+    from kitgen import compare_gridding as cg
+    from kitgen import synthetic as syn
+
+    default = cg.kit_table(cg.LESSON_KITS[kit])
+    p = cg.kit_table(kit)
+    assert p["map_speeds_rpm"] == [default["idle_speed_rpm"], *default["map_speeds_rpm"]]
+    rows = syn.gen_engine_map(p)
+    part = rows.loc[rows["kind"] == "map"]
+    assert sorted(set(part["speed_rpm"])) == sorted(p["map_speeds_rpm"])
+    assert (part.loc[part["speed_rpm"] == 700.0, "torque_Nm"].min()) == 0.0
+    for n in p["map_speeds_rpm"]:
+        at_n = part.loc[part["speed_rpm"] == n, "torque_Nm"]
+        assert at_n.min() == 0.0, n
+        assert sorted(at_n)[1] == pytest.approx(default["map_torque_step_low_Nm"] if n <= default["map_dense_until_rpm"]
+                                                else default["map_torque_step_high_Nm"]), n
