@@ -27,6 +27,10 @@ $(BIN)/.installed: pyproject.toml
 	@set -o pipefail; { $(BIN)/python -m pip install -q --upgrade pip && $(BIN)/python -m pip install -e '.[test]'; } 2>&1 \
 	  | tee $(PIP_LOG) | $(PIP_PROGRESS) \
 	  || { echo "pip install failed; the last lines of $(PIP_LOG):"; tail -n 25 $(PIP_LOG); exit 1; }
+	@# the project's own bytecode, as pip writes it for every package it installs (an editable install
+	@# gets none): where PYTHONDONTWRITEBYTECODE is set, each process would compile the sources it
+	@# imports again (0.3-0.4 s of every Snakemake start); a stale file is recompiled, never used
+	@$(BIN)/python -m compileall -q -j 0 pipeline simulate reporting kitgen workflow >/dev/null
 	@touch $@
 
 report: $(BIN)/.installed
