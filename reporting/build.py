@@ -285,6 +285,41 @@ def weight_section(sensitivity: pd.DataFrame | None, reference: pd.DataFrame | N
     return {"rows": rows, "models": models, "worst": worst}
 
 
+def map_coverage_section(traces: Mapping[str, Path], engine_attrs: Mapping,
+                         weights_lb: Mapping[str, float] | None = None) -> dict | None:
+    """Where each run read the fuel map: the share of its map fuel burnt outside the hull of the
+    measured firing points (:mod:`pipeline.derive.engine_map.coverage`), and the part of that below
+    the lowest mapped speed. ``None`` for an ``engine.nc`` that does not record the hull.
+
+    Parameters
+    ----------
+    traces : mapping of str to path
+        Each run's ``reports/<v>/traces/<run>.nc``, by run key.
+    engine_attrs : mapping
+        ``engine.nc``'s attributes.
+    weights_lb : mapping of str to float, optional
+        Each test weight's ETW [lb], to name the rows as the verdict does.
+    """
+    import xarray as xr
+
+    from pipeline.derive.engine_map.coverage import fuel_outside_pct, region_from_attributes
+
+    region = region_from_attributes(engine_attrs)
+    if region is None:
+        return None
+    rows = []
+    for key, path in traces.items():
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            share = fuel_outside_pct(region, ds["engine_speed_rpm"].values, ds["engine_torque_Nm"].values,
+                                     ds["fuel_map_g_per_s"].values)
+            rows.append({"key": key, "test_weight": _weight_name(str(ds.attrs.get("test_weight", "")), weights_lb or {}),
+                         "cycle": str(ds.attrs.get("cycle", "")), "outside": _fmt(share["outside_pct"], 1),
+                         "below_speed": _fmt(share["below_speed_pct"], 1),
+                         "elsewhere": _fmt(share["outside_pct"] - share["below_speed_pct"], 1)})
+    return {"rows": rows, "lowest_mapped_speed_rpm": _fmt(region["lowest_mapped_speed_rpm"], 0),
+            "n_vertices": len(region["hull"])}
+
+
 def audit_tables(audit: pd.DataFrame) -> tuple[list[str], list[dict], list[str]]:
     """Columns, rows (formatted) and the energy columns of the simulator's audit."""
     ids = [c for c in ("test_weight", "cycle", "phase") if c in audit]
@@ -623,6 +658,7 @@ def build_report(inputs: ReportInputs, vehicle: ReportVehicle, config: ReportCon
         validation = validation_section(vv, weights_lb) if vv is not None else None
         sens = pd.read_csv(inputs.weight_sensitivity_csv) if inputs.weight_sensitivity_csv else None
         between = weight_section(sens, reference, table, weights_lb)
+        coverage = map_coverage_section(inputs.traces, vehicle.engine_attrs, weights_lb)
 
         runs = drawn()
 
@@ -668,6 +704,6 @@ def build_report(inputs: ReportInputs, vehicle: ReportVehicle, config: ReportCon
             kit_files=vehicle.kit_check.get("files", {}), sim_parameters=vehicle.sim_parameters or {}, fmt=_fmt,
             plausibility_accepted=vehicle.kit_check.get("plausibility_accepted", []),
             uncertainty=uncertainty, interval_notes=[r for r in rows if r["interval_note"]],
-            between=between, pair=comparison_pair(runs), assets=T.page_assets(), validation=validation,
+            between=between, coverage=coverage, pair=comparison_pair(runs), assets=T.page_assets(), validation=validation,
         )
         return html

@@ -20,8 +20,8 @@ CORE_CODE = ["pipeline/kit/schema.py", "pipeline/kit/readers.py", "pipeline/kit/
              "pipeline/kit/steady_state.py", "pipeline/units.py", "pipeline/provenance.py",
              "pipeline/errors.py", "pipeline/kit/plausibility.py", "simulate/errors.py", "simulate/files.py"]
 # the engine map's modules (pipeline/derive/engine_map/, one per concern): what the engine_map rule runs
-ENGINE_MAP_CODE = [f"pipeline/derive/engine_map/{m}.py" for m in ("build", "checks", "curves", "fuels", "gridding",
-                                                                   "surfaces")]
+ENGINE_MAP_CODE = [f"pipeline/derive/engine_map/{m}.py" for m in ("build", "checks", "coverage", "curves", "fuels",
+                                                                   "gridding", "surfaces")]
 
 
 wildcard_constraints:

@@ -50,6 +50,7 @@ rule report:
                   "reporting/traces.py", "reporting/static/traces.js", "reporting/static/uPlot.iife.min.js",
                   "reporting/static/uPlot.min.css", "reporting/templates/report.html.j2", "reporting/templates/traces.html.j2", "pipeline/kit/calibration.py", "pipeline/derive/targets.py",
                   "pipeline/workflow/config.py",  # ReportConfig, the block build_report takes
+                  "pipeline/derive/engine_map/coverage.py",  # the share of fuel outside the measured hull
                   "simulate/columns.py",
                   "workflow/scripts/report.py"),
     output:

@@ -31,8 +31,9 @@ numbers and ``engine.nc``'s attributes, and :func:`kit_engine_map`, the
 rule's call. The methods it runs are its neighbours, one concern each:
 ``checks`` (the raw map, derated full load), ``curves`` (max torque,
 motoring), ``surfaces`` (the loose and Willans surfaces, extrapolation),
-``gridding`` (axes, edge points, the gridding methods and their registry)
-and ``fuels`` (conversion by energy, the idle point's basis, BSFC).
+``gridding`` (axes, edge points, the gridding methods and their registry),
+``fuels`` (conversion by energy, the idle point's basis, BSFC) and
+``coverage`` (the hull of the measured points, where the map interpolates).
 
 Every function of the package takes arrays, floats or DataFrames with the canonical
 ``engine_map.csv`` / ``wot_dyno.csv`` column names (index = 1-based file line,
@@ -59,6 +60,7 @@ from pipeline.units import RPM_TO_RADPS
 from pipeline.derive.engine_map.fuels import (brake_efficiency, bsfc_g_per_kWh, convert_fuel_by_energy,
                                              idle_fuel_on_map_basis)
 from pipeline.derive.engine_map.checks import check_engine_map, drop_derated_full_load
+from pipeline.derive.engine_map.coverage import measured_region, region_attributes
 from pipeline.derive.engine_map.curves import curve_on_axis, max_torque_curve, motoring_curve
 from pipeline.derive.engine_map.surfaces import _fuel_per_rev, extrapolate_fuel, fit_fuel_surface, fit_willans_surface
 from pipeline.derive.engine_map.gridding import _surfaces_taken, edge_points, grid_axes, gridding_function
@@ -727,7 +729,8 @@ def engine_attributes(
     Returns
     -------
     dict
-        Flat attributes (strings and numbers; the max-torque points as JSON).
+        Flat attributes (strings and numbers; the max-torque points and the measured points' hull
+        as JSON, :mod:`pipeline.derive.engine_map.coverage`).
     """
     curve = result.max_torque
     return {
@@ -750,6 +753,8 @@ def engine_attributes(
              for s, t, src in zip(curve["speed_rpm"], curve["torque_Nm"], curve["source"])],
             sort_keys=True),
         **{k: float(v) for k, v in key_numbers_.items()},
+        # where the map interpolates between measured points (the report's share of fuel outside it)
+        **region_attributes(measured_region(result.points)),
     }
 
 
