@@ -9,7 +9,7 @@ VEHICLE ?= malibu
 CYCLES_MIRROR ?= $(if $(wildcard ../shared/data/cycles/udds.csv),../shared/data/cycles,)
 SNAKE_CONFIG := $(if $(CYCLES_MIRROR),--config cycles_mirror=$(CYCLES_MIRROR),)
 
-.PHONY: report test check bench bench-sweep bench-pipeline bench-vs-fastsim test-cluster clean uncertainty \
+.PHONY: report test check bench bench-sweep bench-pipeline bench-instructions bench-vs-fastsim test-cluster clean uncertainty \
 	report-uncertainty bench-uncertainty coverage noise-refusals \
 	validation report-validation
 
@@ -56,6 +56,10 @@ bench-sweep: $(BIN)/.installed
 
 bench-pipeline:
 	bash bench/pipeline.sh $(CYCLES_MIRROR)
+
+# instructions a step, counted by valgrind's callgrind (no timing noise; needs valgrind and gcc)
+bench-instructions: $(BIN)/.installed
+	$(BIN)/python bench/step_instructions.py --vehicle $(VEHICLE)
 
 # Uncertainty (docs/uncertainty.md): the intervals and variance shares, and the report that shows them
 uncertainty: $(BIN)/.installed
