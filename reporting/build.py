@@ -286,10 +286,11 @@ def weight_section(sensitivity: pd.DataFrame | None, reference: pd.DataFrame | N
 
 
 def map_coverage_section(traces: Mapping[str, Path], engine_attrs: Mapping,
-                         weights_lb: Mapping[str, float] | None = None) -> dict | None:
-    """Where each run read the fuel map: the share of its map fuel burnt outside the hull of the
-    measured firing points (:mod:`pipeline.derive.engine_map.coverage`), and the part of that below
-    the lowest mapped speed. ``None`` for an ``engine.nc`` that does not record the hull.
+                         weights_lb: Mapping[str, float] | None = None,
+                         cycles: Sequence[Mapping] | None = None) -> dict | None:
+    """Where each run read the fuel map: per phase, the share of its map fuel burnt outside the hull
+    of the measured firing points (:mod:`pipeline.derive.engine_map.coverage`), and the part of that
+    below the lowest mapped speed. ``None`` for an ``engine.nc`` that does not record the hull.
 
     Parameters
     ----------
@@ -299,6 +300,9 @@ def map_coverage_section(traces: Mapping[str, Path], engine_attrs: Mapping,
         ``engine.nc``'s attributes.
     weights_lb : mapping of str to float, optional
         Each test weight's ETW [lb], to name the rows as the verdict does.
+    cycles : sequence of mapping, optional
+        ``simulation.json``'s ``cycles`` (``name``, ``phases_s`` [s], ``segment_phases``): a row per
+        phase (a phase's segments together, US06's phase 1 at both ends); without it, a row per run.
     """
     import xarray as xr
 
@@ -307,14 +311,27 @@ def map_coverage_section(traces: Mapping[str, Path], engine_attrs: Mapping,
     region = region_from_attributes(engine_attrs)
     if region is None:
         return None
+    by_name = {c["name"]: c for c in (cycles or [])}
     rows = []
     for key, path in traces.items():
         with xr.open_dataset(path, engine="netcdf4") as ds:
-            share = fuel_outside_pct(region, ds["engine_speed_rpm"].values, ds["engine_torque_Nm"].values,
-                                     ds["fuel_map_g_per_s"].values)
-            rows.append({"key": key, "test_weight": _weight_name(str(ds.attrs.get("test_weight", "")), weights_lb or {}),
-                         "cycle": str(ds.attrs.get("cycle", "")), "outside": _fmt(share["outside_pct"], 1),
-                         "below_speed": _fmt(share["below_speed_pct"], 1),
+            t = ds["time_s"].values
+            n, torque, fuel = (ds[v].values for v in ("engine_speed_rpm", "engine_torque_Nm", "fuel_map_g_per_s"))
+            weight = _weight_name(str(ds.attrs.get("test_weight", "")), weights_lb or {})
+            cycle = str(ds.attrs.get("cycle", ""))
+        c = by_name.get(cycle)
+        if c is None:
+            phases = {"all": np.ones(t.size, bool)}
+        else:
+            bounds, seg = c["phases_s"], c["segment_phases"]
+            phases = {}
+            for i, ph in enumerate(seg):
+                inside = (t >= bounds[i]) & (t < bounds[i + 1])
+                phases[str(ph)] = phases.get(str(ph), np.zeros(t.size, bool)) | inside
+        for ph, sel in phases.items():
+            share = fuel_outside_pct(region, n[sel], torque[sel], fuel[sel])
+            rows.append({"key": key, "test_weight": weight, "cycle": cycle, "phase": ph,
+                         "outside": _fmt(share["outside_pct"], 1), "below_speed": _fmt(share["below_speed_pct"], 1),
                          "elsewhere": _fmt(share["outside_pct"] - share["below_speed_pct"], 1)})
     return {"rows": rows, "lowest_mapped_speed_rpm": _fmt(region["lowest_mapped_speed_rpm"], 0),
             "n_vertices": len(region["hull"])}
@@ -560,6 +577,9 @@ class ReportInputs:
         and simulated, with the model's mass and road-load parts (:func:`weight_section`).
     validation_csv : Path or None
         ``reports/<v>/validation.csv``: the V&V 20 table per phase (:func:`validation_section`).
+    simulation_json : Path or None
+        ``derived/<v>/simulation.json``: each cycle's phase boundaries, for the map's coverage per
+        phase (:func:`map_coverage_section`; per run without it).
     """
 
     results_csv: Path
@@ -574,6 +594,7 @@ class ReportInputs:
     uncertainty_csv: Path | None = None
     weight_sensitivity_csv: Path | None = None
     validation_csv: Path | None = None
+    simulation_json: Path | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -658,7 +679,8 @@ def build_report(inputs: ReportInputs, vehicle: ReportVehicle, config: ReportCon
         validation = validation_section(vv, weights_lb) if vv is not None else None
         sens = pd.read_csv(inputs.weight_sensitivity_csv) if inputs.weight_sensitivity_csv else None
         between = weight_section(sens, reference, table, weights_lb)
-        coverage = map_coverage_section(inputs.traces, vehicle.engine_attrs, weights_lb)
+        cycles = (_read_json(Path(inputs.simulation_json)).get("cycles") if inputs.simulation_json else None)
+        coverage = map_coverage_section(inputs.traces, vehicle.engine_attrs, weights_lb, cycles)
 
         runs = drawn()
 

@@ -66,3 +66,36 @@ def test_fuel_shares_by_hand(points):
     assert got["outside_pct"] == pytest.approx(40.0)
     assert got["below_speed_pct"] == pytest.approx(10.0)
     assert fuel_outside_pct(region, n, t, np.zeros(5)) == {"outside_pct": 0.0, "below_speed_pct": 0.0}
+
+
+def test_the_reports_table_per_phase_joins_a_phases_segments(points, tmp_path):
+    """A nine-sample run (1 s apart) of a cycle with segments [0, 3), [3, 6), [6, 9) s in phases 1, 2, 1
+    (as US06's): 1 g/s at every sample, outside the hull at 0 s (800 rpm, 50 Nm: below the lowest mapped
+    speed) and at 7 s (2000 rpm, 5 Nm: below the lowest load). Phase 1 is both end segments: 2 of its 6 g/s
+    outside = 33.3 %, 1 of 6 = 16.7 % below the lowest mapped speed; phase 2 burns nothing outside. Rows
+    name the test weight with its ETW, as the verdict does."""
+    import xarray as xr
+
+    from reporting.build import map_coverage_section
+
+    t = np.arange(9.0)
+    n = np.full(9, 2000.0)
+    torque = np.full(9, 50.0)
+    n[0], torque[7] = 800.0, 5.0
+    ds = xr.Dataset({"engine_speed_rpm": ("time_s", n), "engine_torque_Nm": ("time_s", torque),
+                     "fuel_map_g_per_s": ("time_s", np.ones(9))}, coords={"time_s": t},
+                    attrs={"test_weight": "fuel_economy", "cycle": "us06"})
+    path = tmp_path / "fuel_economy_us06.nc"
+    ds.to_netcdf(path, engine="netcdf4")
+    attrs = region_attributes(measured_region(points))
+    cycles = [{"name": "us06", "phases_s": [0.0, 3.0, 6.0, 9.0], "segment_phases": [1, 2, 1]}]
+    sec = map_coverage_section({"fuel_economy_us06": path}, attrs, {"fuel_economy": 3625.0}, cycles)
+    rows = {r["phase"]: r for r in sec["rows"]}
+    assert set(rows) == {"1", "2"}
+    assert (rows["1"]["outside"], rows["1"]["below_speed"], rows["1"]["elsewhere"]) == ("33.3", "16.7", "16.7")
+    assert (rows["2"]["outside"], rows["2"]["below_speed"]) == ("0.0", "0.0")
+    assert rows["1"]["test_weight"] == "fuel_economy (3,625 lb)"
+    assert sec["lowest_mapped_speed_rpm"] == "1,000"
+    whole = map_coverage_section({"fuel_economy_us06": path}, attrs)["rows"]
+    assert [(r["phase"], r["outside"]) for r in whole] == [("all", "22.2")]  # 2 of 9 g/s
+    assert map_coverage_section({"fuel_economy_us06": path}, {}) is None

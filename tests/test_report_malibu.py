@@ -63,27 +63,30 @@ def test_malibu_report_compares_the_change_between_test_weights(malibu_report):
 
 
 def test_malibu_report_says_how_much_fuel_the_map_estimated(malibu_report):
-    """Section 2's table of where the map is measured: a row per run (2 test weights x 4 cycles, named
-    as the verdict names them), the lowest mapped speed the kit's stand ran (BRIEF: "from 1000 to 3000
-    rpm, none below 1000 rpm"), each row's share outside the measured hull split into below that
-    speed and elsewhere (the two add up to the whole, to the table's rounding), every share a
-    percentage, and the city cycle (UDDS: idle and loaded idle, where no point was mapped) further
-    outside than the highway cycle at each weight."""
+    """Section 2's table of where the map is measured: a row per phase of every run (2 test weights, each
+    UDDS 2 + HWFET 1 + US06 2 + LA92 2 phases: 14, named as the verdict names them), the lowest mapped
+    speed the kit's stand ran (BRIEF: "from 1000 to 3000 rpm, none below 1000 rpm"), each row's share
+    outside the measured hull split into below that speed and elsewhere (the two add up to the whole, to
+    the table's rounding), every share a percentage, and both UDDS phases (idle and loaded idle, where no
+    point was mapped) further outside than the highway cycle at each weight."""
     html = malibu_report.read_text(encoding="utf-8")
     assert '<h3 id="map-coverage">Where the fuel map is measured</h3>' in html
     assert "of it below the lowest mapped speed (1,000 rpm: idle, loaded idle) %" in html
     rows = re.findall(r'<tr class="coverage-row"><td class="l">([^<]+)</td><td class="l">(\w+)</td>\s*'
-                      r'<td>([\d.]+)</td><td>([\d.]+)</td><td>([\d.]+)</td></tr>', html)
-    assert len(rows) == 8
+                      r'<td>(\d)</td><td>([\d.]+)</td><td>([\d.]+)</td><td>([\d.]+)</td></tr>', html)
+    assert len(rows) == 14
     assert {w for w, *_ in rows} == {"emissions (4,000 lb)", "fuel_economy (3,625 lb)"}
+    assert sorted({(c, p) for _, c, p, *_ in rows}) == [("hwfet", "1"), ("la92", "1"), ("la92", "2"),
+                                                         ("udds", "1"), ("udds", "2"), ("us06", "1"), ("us06", "2")]
     share = {}
-    for weight, cycle, outside, below, elsewhere in rows:
+    for weight, cycle, phase, outside, below, elsewhere in rows:
         outside, below, elsewhere = float(outside), float(below), float(elsewhere)
         assert 0.0 <= below <= outside <= 100.0 and elsewhere >= 0.0
         assert below + elsewhere == pytest.approx(outside, abs=0.1 + 1e-9)
-        share[(weight, cycle)] = outside
+        share[(weight, cycle, phase)] = outside
     for weight in ("emissions (4,000 lb)", "fuel_economy (3,625 lb)"):
-        assert share[(weight, "udds")] > share[(weight, "hwfet")]
+        for phase in ("1", "2"):
+            assert share[(weight, "udds", phase)] > share[(weight, "hwfet", "1")]
 
 
 def test_malibu_verdict_separates_the_fitted_phases(malibu_report):

@@ -36,6 +36,7 @@ rule report:
         engine="derived/{vehicle}/engine.nc",
         converter="derived/{vehicle}/torque_converter.nc",
         vehicle_json="derived/{vehicle}/vehicle.json",
+        setup="derived/{vehicle}/simulation.json",  # the cycles' phases (the map's coverage per phase)
         kit_check=KIT_CHECK_FILE,
         vehicle_yaml=kit_file("vehicle"),
         kit_provenance=kit_provenance_yaml,

@@ -52,6 +52,7 @@ def main(smk):
         uncertainty_csv=Path(smk.input.uncertainty[0]) if smk.input.uncertainty else None,
         weight_sensitivity_csv=Path(smk.input.weight_sensitivity),
         validation_csv=Path(smk.input.validation[0]) if smk.input.validation else None,
+        simulation_json=Path(smk.input.setup),
     )
     vehicle = ReportVehicle(
         name=kit.vehicle, kit_name=kit.config.name, kit_description=kit.config.description,
