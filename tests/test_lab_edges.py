@@ -443,3 +443,57 @@ def test_a_cell_formatted_as_a_percentage_reads_as_the_percentage_shown(tmp_path
     assert frame["throttle_pct"].tolist() == [20.0, 45.0, 100.0]
     assert frame["torque_Nm"].tolist() == [45.5, 80.25, 90.0] and frame["fuel_g_per_s"].tolist() == [1.25, 2.5, 3.0]
     assert meta["sources"][0]["read_as"]["percent_cells_as_shown"] == 3
+
+
+# --- rows of descriptions under the header ------------------------------------------------------------------
+
+#: a test-cell export: names, units, a row of descriptions (as many automation systems write), then data
+DESCRIBED = ("Drehzahl;Moment;Kraftstoff;Drosselklappe;Messart\n"
+             "1/min;Nm;g/h;%;-\n"
+             "Motordrehzahl;Effektives Moment;Kraftstoffmassenstrom (Coriolis);Drosselklappenstellung;Punktart\n"
+             "1500;45,5;1250;20;Kennfeld\n2000;80,25;2500;45;Kennfeld\n2500;90;3100;100;Volllast\n")
+
+
+def test_a_stated_row_of_descriptions_is_skipped_and_kept_in_the_audit_trail(tmp_path):
+    """With dialect.description_rows: 1 the names (line 1), units (line 2) and data (lines 4-6) are read as
+    written (1500 rpm; 1250 g/h = 1250 / 3600 g/s), and line 3 is listed as skipped. The same with a preamble
+    and the header line stated (header on line 3, descriptions on line 5, data from line 6)."""
+    p = write(tmp_path / "Kennfeld.csv", DESCRIBED, "cp1252")
+    frame, meta = readers.read_csv(p, "engine_map", None, DE, FileSource(path=p.name, dialect={"description_rows": 1}))
+    assert frame["speed_rpm"].tolist() == [1500.0, 2000.0, 2500.0] and list(frame.index) == [4, 5, 6]
+    assert frame["torque_Nm"].tolist() == [45.5, 80.25, 90.0]
+    np.testing.assert_allclose(frame["fuel_g_per_s"], np.array([1250.0, 2500.0, 3100.0]) / 3600.0, rtol=1e-15)
+    assert meta["sources"][0]["read_as"]["description_lines"] == [3]
+    q = write(tmp_path / "K2.csv", "Prüfstand: 3\nDatum: 12.03.2024\n" + DESCRIBED, "cp1252")
+    frame2, meta2 = readers.read_csv(q, "engine_map", None, DE,
+                                     FileSource(path=q.name, dialect={"header_line": 3, "description_rows": 1}))
+    assert frame2["speed_rpm"].tolist() == [1500.0, 2000.0, 2500.0] and list(frame2.index) == [6, 7, 8]
+    assert meta2["sources"][0]["read_as"]["description_lines"] == [5]
+
+
+def test_an_unstated_row_of_descriptions_is_refused_with_the_key_to_state(tmp_path):
+    """Without the key the description row reads as the header (the last number-free row above the data); the
+    mapped name is then missing, and the error says which keys read the file."""
+    p = write(tmp_path / "Kennfeld.csv", DESCRIBED, "cp1252")
+    with pytest.raises(KitError) as e:
+        read(p)
+    msg = str(e.value)
+    assert "column 'Drehzahl'" in msg and "line 3" in msg and "description_rows" in msg
+
+
+def test_a_workbooks_row_of_descriptions_is_skipped_when_stated(tmp_path):
+    import openpyxl
+
+    wb = openpyxl.Workbook()
+    ws = wb.active
+    ws.title = "Data"
+    ws.append(["Speed", "Torque", "Fuel", "Throttle", "Kind"])
+    ws.append(["rpm", "Nm", "g/s", "%", "-"])
+    ws.append(["engine speed", "brake torque", "fuel flow, Coriolis", "throttle position", "point type"])
+    for row in [(1500, 45.5, 1.25, 20, "map"), (2000, 80.25, 2.5, 45, "map"), (2500, 90, 3, 100, "full_load")]:
+        ws.append(row)
+    wb.save(tmp_path / "m.xlsx")
+    frame, meta = readers.read_csv(tmp_path / "m.xlsx", "engine_map", None, en_columns(),
+                                   FileSource(path="m.xlsx", dialect={"description_rows": 1}))
+    assert frame["torque_Nm"].tolist() == [45.5, 80.25, 90.0] and list(frame.index) == [4, 5, 6]
+    assert meta["sources"][0]["read_as"]["description_lines"] == [3]

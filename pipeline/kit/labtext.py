@@ -330,13 +330,17 @@ def _header_fits(row: Sequence[str], width: int, below: Sequence[str] | None) ->
     return len(row) == width + 1 and not row[-1].strip()
 
 
-def _find_header(rows: list[list[str]], units_row: bool | None = None) -> tuple[int, int | None, int] | None:
+def _find_header(rows: list[list[str]], units_row: bool | None = None,
+                 description_rows: int | None = None) -> tuple[int, int | None, int] | None:
     """``(header, units, first_data)``: the first number-free row of the table's width followed by data,
-    or by a units row and then data; ``None`` when there is none."""
+    or by a units row and then data (with ``description_rows`` stated, that many rows between them and
+    the data); ``None`` when there is none."""
     width = _width(rows)
     if width < 2:
         return None
     filled = [i for i, r in enumerate(rows[:HEADER_SEARCH_ROWS]) if _filled(r)]
+    if description_rows:
+        return _find_header_above(rows, filled, width, units_row, description_rows)
     for k, i in enumerate(filled):
         row = rows[i]
         nxt = filled[k + 1] if k + 1 < len(filled) else None
@@ -355,6 +359,26 @@ def _find_header(rows: list[list[str]], units_row: bool | None = None) -> tuple[
             raise _UnsureUnits(nxt)
         if kind:
             return i, nxt, after
+    return None
+
+
+def _find_header_above(rows: list[list[str]], filled: list[int], width: int, units_row: bool | None,
+                       n: int) -> tuple[int, int | None, int] | None:
+    """:func:`_find_header` with ``n`` stated rows of descriptions between the header (and its units row,
+    when stated or when the row under the header reads as units) and the first data row."""
+    for k, i in enumerate(filled):
+        rest = filled[k + 1:]
+        for has_units in ((units_row,) if units_row is not None else (True, False)):
+            j = int(has_units) + n
+            if len(rest) <= j or not _has_number(rows[rest[j]]):
+                continue
+            if not _header_fits(rows[i], width, rows[rest[j]]) or _has_number(rows[i]):
+                continue
+            if any(_has_number(rows[r]) for r in rest[:j]):
+                continue
+            if has_units and units_row is None and _units_like(rows[rest[0]]) is not True:
+                continue
+            return i, (rest[0] if has_units else None), rest[j]
     return None
 
 
@@ -414,7 +438,7 @@ def _preamble_metadata(lines: Sequence[str], delimiter: str) -> dict[str, str]:
 
 
 def locate(path: Path, rows: list[list[str]], *, header_line: int | None = None, units_row: bool | None = None,
-           word: str = "line") -> tuple[int, int | None, int]:
+           description_rows: int | None = None, word: str = "line") -> tuple[int, int | None, int]:
     """Where the header, the units row and the data are in a list of rows.
 
     Parameters
@@ -427,6 +451,8 @@ def locate(path: Path, rows: list[list[str]], *, header_line: int | None = None,
         The header's 1-based line, as the kit states it.
     units_row : bool, optional
         Whether a units row follows the header, as the kit states it.
+    description_rows : int, optional
+        Rows between the header (and its units row) and the data that are neither, as the kit states it.
     word : str
         ``line`` or ``row``, for messages.
 
@@ -445,24 +471,26 @@ def locate(path: Path, rows: list[list[str]], *, header_line: int | None = None,
             nxt = rows[h + 1] if h + 1 < len(rows) else []
             has_units = bool(nxt) and not _has_number(nxt) and all(looks_like_unit(c) for c in nxt) and any(
                 c.strip() for c in nxt)
-        return h, (h + 1 if has_units else None), h + (2 if has_units else 1)
+        return h, (h + 1 if has_units else None), h + (2 if has_units else 1) + (description_rows or 0)
     filled = []  # the first two filled rows tell a header alone
     for i, r in enumerate(rows):
         if _filled(r):
             filled.append(i)
             if len(filled) == 2:
                 break
-    if len(filled) == 1 and len(rows[filled[0]]) >= 2 and not _has_number(rows[filled[0]]):
+    if len(filled) == 1 and len(rows[filled[0]]) >= 2 and not _has_number(rows[filled[0]]) and not description_rows:
         return filled[0], None, filled[0] + 1  # a header alone: the reader counts the rows
     try:
-        found = _find_header(rows, units_row)
+        found = _find_header(rows, units_row, description_rows)
     except _UnsureUnits as e:
         raise KitError(path, f"a units row or data on {word} {e.row + 1}: say whether the row under the header "
                              "holds units as files: <kind>: {dialect: {units_row: true}} (or false) in vehicle.yaml",
                        line=e.row + 1, found=[c for c in rows[e.row] if c.strip()]) from None
     if found is None:
-        raise KitError(path, f"a header {word} above rows of numbers with the same number of fields (state "
-                             "dialect.header_line if the file is laid out otherwise)", found="no such table")
+        rows_between = (f", {description_rows} {word}(s) of descriptions (dialect.description_rows)"
+                        if description_rows else "")
+        raise KitError(path, f"a header {word}{rows_between} above rows of numbers with the same number of fields "
+                             "(state dialect.header_line if the file is laid out otherwise)", found="no such table")
     return found
 
 
@@ -517,7 +545,8 @@ def _group_and_flag(cells: pd.DataFrame, dec: str, thousands: str | None) -> dic
 def table_from_rows(path: Path, rows: list[list[str]], *, numbers: list[int] | None = None,
                     header_line: int | None = None, units_row: bool | None = None, decimal: str | None = None,
                     thousands: str | None = None, delimiter: str = ",", word: str = "line",
-                    where: dict | None = None, written_numbers: bool = True) -> RawTable:
+                    where: dict | None = None, written_numbers: bool = True,
+                    description_rows: int | None = None) -> RawTable:
     """The table in a list of rows of text cells (a delimited file's lines, a sheet's rows).
 
     Parameters
@@ -543,6 +572,9 @@ def table_from_rows(path: Path, rows: list[list[str]], *, numbers: list[int] | N
     written_numbers : bool
         Whether every cell is text as the lab wrote it (a text file). ``False`` for a sheet, whose stored
         numbers are rendered with a ``.`` whatever the decimal mark of its text cells: nothing is flagged.
+    description_rows : int, optional
+        Stated rows of descriptions between the header (and its units row) and the data: skipped, their
+        line numbers kept in ``where["description_lines"]``.
 
     Returns
     -------
@@ -552,7 +584,8 @@ def table_from_rows(path: Path, rows: list[list[str]], *, numbers: list[int] | N
     if header_line is not None and numbers is not None and header_line in numbers:  # a line -> its row
         header_line = numbers.index(header_line) + 1
     numbers = numbers if numbers is not None else list(range(1, len(rows) + 1))
-    h, u, d = locate(path, rows, header_line=header_line, units_row=units_row, word=word)
+    h, u, d = locate(path, rows, header_line=header_line, units_row=units_row, description_rows=description_rows,
+                     word=word)
     header = [c.strip() for c in rows[h]]
     body = rows[d:]
     body_numbers = numbers[d:]
@@ -618,6 +651,8 @@ def table_from_rows(path: Path, rows: list[list[str]], *, numbers: list[int] | N
                   "preamble_lines": h, "decimal": {"value": dec, "how": how}})
     if thousands is not None:
         where["thousands"] = {"value": thousands, "how": "stated"}
+    if description_rows:
+        where["description_lines"] = [numbers[i] for i in range((u if u is not None else h) + 1, d)]
     return RawTable(cells=cells, units=units, bare=bare,
                     metadata=_preamble_metadata([" ".join(r) if delimiter == "whitespace" else delimiter.join(r)
                                                  for r in rows[:h]], delimiter),
@@ -634,7 +669,7 @@ def read_delimited(path: Path, dialect: Mapping[str, Any] | None = None) -> RawT
     dialect : mapping, optional
         Stated parts: ``encoding``, ``delimiter`` (``,``, ``;``, ``\\t``/``tab``, ``|``,
         ``whitespace``), ``decimal`` (``.``/``,``), ``thousands`` (``.``/``,``), ``header_line`` (1-based),
-        ``units_row`` (bool).
+        ``units_row`` (bool), ``description_rows`` (rows between the header and the data that are neither).
 
     Returns
     -------
@@ -659,6 +694,6 @@ def read_delimited(path: Path, dialect: Mapping[str, Any] | None = None) -> RawT
              "delimiter": {"value": DELIMITER_NAMES.get(delimiter, delimiter), "how": d_how},
              "line_endings": "+".join({"\r\n": "CRLF", "\r": "CR", "\n": "LF"}[e] for e in endings) or "none"}
     return table_from_rows(path, rows, numbers=numbers, header_line=dialect.get("header_line"),
-                           units_row=dialect.get("units_row"),
+                           units_row=dialect.get("units_row"), description_rows=dialect.get("description_rows"),
                            decimal=dialect.get("decimal"), thousands=dialect.get("thousands"), delimiter=delimiter,
                            word="line", where=where)

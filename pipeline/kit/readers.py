@@ -86,6 +86,7 @@ def raw_table(path: Path, source: FileSource | None = None, channels: Sequence[s
         d = source.dialect
         try:
             return labtext.table_from_rows(path, rows, header_line=d.header_line, units_row=d.units_row,
+                                           description_rows=d.description_rows,
                                            decimal=d.decimal or ".", thousands=d.thousands, word="row",
                                            where={"format": "xlsx workbook", "sheet": info.get("sheet"),
                                                   **({"percent_cells_as_shown": info["percent_cells"]}
@@ -115,6 +116,12 @@ def _header_for(path: Path, table: labtext.RawTable, name: str, ours: str) -> st
     names = list(table.cells.columns) + [table.bare[h] for h in table.cells.columns if table.bare[h] != h]
     close = difflib.get_close_matches(name, names, n=3, cutoff=0.5)
     hint = f" (nearest: {', '.join(close)})" if close else ""
+    line = table.where.get("header_line")
+    if isinstance(line, int) and line > 1 and not table.where.get("description_lines") and table.line_word != "sample":
+        # a row of descriptions under the header (and units) reads as the header itself: say how to state it
+        hint += (f"; the header was found on {table.line_word} {line}: if the names are on a {table.line_word} above "
+                 "it, over a units row and rows of descriptions, state files: <kind>: {dialect: {header_line: ..., "
+                 "description_rows: ...}}")
     what = "channel" if table.line_word == "sample" else "column"
     raise KitError(path, f"{what} '{name}' (vehicle.yaml maps it to our '{ours}'){hint}", column=name,
                    found=list(table.cells.columns))

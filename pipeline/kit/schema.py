@@ -292,6 +292,9 @@ class Dialect(_Strict):
     thousands: Literal[".", ","] | None = None  # a separator of thousands groups (1.500,5): removed where it groups
     header_line: Annotated[int, Field(ge=1)] | None = None
     units_row: bool | None = None
+    # rows under the header (and its units row) above the data that are neither: descriptions, a second
+    # language's names; skipped, and their lines kept in the audit trail
+    description_rows: Annotated[int, Field(ge=1, le=20)] | None = None
 
 
 class FileSource(_Strict):
