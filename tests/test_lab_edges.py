@@ -497,3 +497,34 @@ def test_a_workbooks_row_of_descriptions_is_skipped_when_stated(tmp_path):
                                    FileSource(path="m.xlsx", dialect={"description_rows": 1}))
     assert frame["torque_Nm"].tolist() == [45.5, 80.25, 90.0] and list(frame.index) == [4, 5, 6]
     assert meta["sources"][0]["read_as"]["description_lines"] == [3]
+
+
+def test_an_mdf_channel_of_text_is_read_through_its_coded_values(tmp_path):
+    """A gear logged as raw 1 and 2 with a value-to-text conversion (as a CAN database gives it: D1, D2):
+    asammdf returns the texts. Mapped with ``values: {D1: 1, D2: 2}`` they read as gears 1 (first 5 s) and 2,
+    held between samples; unmapped, the first text is refused at its sample. Before, any text channel was
+    refused as not numeric."""
+    from asammdf import MDF, Signal
+
+    t = np.round(np.arange(0.0, 10.0, 0.1), 6)
+    raw = np.where(t < 5.0, 1, 2).astype(np.uint8)
+    log = MDF(version="4.10")
+    log.append([Signal(50.0 + t, t, name="EngTrq", unit="Nm"), Signal(np.full(len(t), 5.0), t, name="LinePrs", unit="bar"),
+                Signal(raw, t, name="Gear", conversion={"val_0": 1, "text_0": b"D1", "val_1": 2, "text_1": b"D2",
+                                                        "default": b"N"}),
+                Signal(np.zeros(len(t), dtype=np.uint8), t, name="BrkSw")])
+    p = tmp_path / "lp.mf4"
+    log.save(p, overwrite=True)
+    log.close()
+    cols = {"gear": ColumnMap(name="Gear", values={"D1": 1, "D2": 2}), "engine_torque_Nm": ColumnMap(name="EngTrq"),
+            "line_pressure_bar": ColumnMap(name="LinePrs"), "brake": ColumnMap(name="BrkSw")}
+    frame, _ = readers.read_csv(p, "line_pressure", None, cols, FileSource(path=p.name))
+    assert frame["gear"].tolist() == [1] * 50 + [2] * 50
+    np.testing.assert_allclose(frame["engine_torque_Nm"], 50.0 + t)
+    from pipeline.kit.labfiles import mdf_channels
+
+    _, _, meta = mdf_channels(p, ["Gear", "EngTrq"])
+    assert meta["channels"]["Gear"]["text"] is True and meta["channels"]["Gear"]["merge"] == "held"
+    cols["gear"] = ColumnMap(name="Gear")
+    with pytest.raises(KitError, match=r"lp\.mf4, sample 1, column 'gear': expected a number; found 'D1'"):
+        readers.read_csv(p, "line_pressure", None, cols, FileSource(path=p.name))

@@ -598,8 +598,14 @@ def _merge(path, channels, where, signals, integer, time_channel, version, start
     for name, (base, group, index), s in zip(channels, where, signals):
         t = np.asarray(s.timestamps, dtype=float)
         x = np.asarray(s.samples)
-        if x.ndim != 1 or x.dtype.kind not in "biuf":
-            raise KitError(path, "a numeric channel of one value per sample", column=name,
+        text = x.ndim == 1 and x.dtype.kind in "SUO"
+        if text:
+            # a channel of text: a value-to-text conversion (a gear's "D1", "N") or a string channel; held,
+            # and read as a text file's cells are (columns: ... values: maps it to ours)
+            x = np.array([v.decode("utf-8", "replace").strip("\x00 ") if isinstance(v, bytes) else str(v) for v in x],
+                         dtype=object)
+        if x.ndim != 1 or (x.dtype.kind not in "biuf" and not text):
+            raise KitError(path, "a numeric or text channel of one value per sample", column=name,
                            found=f"samples of type {x.dtype} and shape {x.shape}")
         if len(t) == 0:
             raise KitError(path, "a channel with samples", column=name, found="0 samples")
@@ -607,7 +613,7 @@ def _merge(path, channels, where, signals, integer, time_channel, version, start
             i = int(np.argmax(np.diff(t) <= 0)) + 1
             raise KitError(path, "time strictly increasing within a channel", column=name, line=i + 1,
                            found=f"{t[i]!r} s after {t[i - 1]!r} s")
-        held = x.dtype.kind in "biu" or name in integer or base in integer
+        held = text or x.dtype.kind in "biu" or name in integer or base in integer
         rate = (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 else None
         unit = s.unit or None
         invalid = getattr(s, "invalidation_bits", None)
@@ -615,8 +621,8 @@ def _merge(path, channels, where, signals, integer, time_channel, version, start
         if invalid is not None and invalid.any():
             # MDF 4 marks samples the logger could not measure (a bus timeout, a sensor out of range): they
             # hold no value, so they are missing, and so is every merged sample that reads them
-            x = x.astype(float)
-            x[invalid] = np.nan
+            x = x.copy() if text else x.astype(float)
+            x[invalid] = None if text else np.nan
         series[name] = (t, x, held, rate, unit, group, index, int(invalid.sum()) if invalid is not None else 0)
     lo = max(v[0][0] for v in series.values())
     hi = min(v[0][-1] for v in series.values())
@@ -640,6 +646,8 @@ def _merge(path, channels, where, signals, integer, time_channel, version, start
         units[name] = unit
         info[name] = {"group": group, "index": index, "unit": unit, "samples": int(len(t)),
                       "rate_Hz": None if rate is None else float(rate), "merge": "held" if held else "interpolated"}
+        if x.dtype == object:
+            info[name]["text"] = True
         if n_invalid:
             info[name]["invalid_samples"] = n_invalid
     frame = pd.DataFrame(data, index=pd.RangeIndex(1, len(tb) + 1, name="sample"))
