@@ -33,6 +33,7 @@ from numba import njit
 
 from simulate.columns import ENERGY_INVARIANTS, INVARIANTS, RECOMPUTED, REPORTED  # noqa: F401
 from simulate.constants import RPM_PER_RADPS
+from simulate.lookup import _ONE, _u
 
 EPS = float(np.finfo(np.float64).eps)
 #: relative tolerance of an invariant: rounding of the products compared (a few ulp) [-]
@@ -93,9 +94,9 @@ def _cell(grid, x, hint):
     """
     n = grid.shape[0]
     i = min(max(int(hint), 0), n - 2)
-    while i > 0 and grid[i] > x:
+    while i > 0 and grid[_u(i)] > x:
         i -= 1
-    while i < n - 2 and grid[i + 1] <= x:
+    while i < n - 2 and grid[_u(i) + _ONE] <= x:
         i += 1
     return i
 
@@ -107,7 +108,8 @@ def _interp(grid, values, i, x):
         return values[0]
     if x >= grid[grid.shape[0] - 1]:
         return values[grid.shape[0] - 1]
-    return (values[i + 1] - values[i]) / (grid[i + 1] - grid[i]) * (x - grid[i]) + values[i]
+    u = _u(i)
+    return (values[u + _ONE] - values[u]) / (grid[u + _ONE] - grid[u]) * (x - grid[u]) + values[u]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -115,10 +117,12 @@ def _bilinear(x_grid, y_grid, table, i, j, x, y):
     """Bilinear interpolation in cell ``(i, j)``, held at the edges; written apart from :mod:`simulate.lookup`."""
     x = min(max(x, x_grid[0]), x_grid[x_grid.shape[0] - 1])
     y = min(max(y, y_grid[0]), y_grid[y_grid.shape[0] - 1])
-    fx = (x - x_grid[i]) / (x_grid[i + 1] - x_grid[i])
-    fy = (y - y_grid[j]) / (y_grid[j + 1] - y_grid[j])
-    return ((1 - fx) * (1 - fy) * table[i, j] + fx * (1 - fy) * table[i + 1, j]
-            + (1 - fx) * fy * table[i, j + 1] + fx * fy * table[i + 1, j + 1])
+    a, b = _u(i), _u(j)  # unsigned indices: no wraparound test (simulate.lookup._u)
+    a1, b1 = a + _ONE, b + _ONE
+    fx = (x - x_grid[a]) / (x_grid[a1] - x_grid[a])
+    fy = (y - y_grid[b]) / (y_grid[b1] - y_grid[b])
+    return ((1 - fx) * (1 - fy) * table[a, b] + fx * (1 - fy) * table[a1, b]
+            + (1 - fx) * fy * table[a, b1] + fx * fy * table[a1, b1])
 
 
 @njit(cache=True, error_model="numpy")
@@ -131,8 +135,8 @@ def new_state(n_segments):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _add(chk, ph, j, term, mag):
-    chk[ph, j] += term
-    chk[ph, C_MAG + j] += mag
+    chk[_u(ph), j] += term
+    chk[_u(ph), C_MAG + j] += mag
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -209,9 +213,9 @@ def recompute(chk, ph, prev, p, step, end, applied):
 def _count(chk, ph, k, violated, created_W=0.0, created_slot=-1):
     # added every step, 0 where nothing is violated: a body without branches lets the compiler
     # drop the sums' reference-count updates (as in simulate.ledger.audit_step)
-    chk[ph, C_COUNT + k] += 1.0 if violated else 0.0
+    chk[_u(ph), C_COUNT + k] += 1.0 if violated else 0.0
     if created_slot >= 0:
-        chk[ph, C_CREATED + created_slot] += created_W if violated else 0.0
+        chk[_u(ph), C_CREATED + created_slot] += created_W if violated else 0.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -321,16 +325,16 @@ def check_step(chk, prev, ph, p, ref, step, end, applied, fuel):
     # fuel side: engine.nc's fuel at the operating point; the loop's fuel through its efficiency there
     j_t = _cell(ref_t, fuel_torque_Nm, prev[4])
     f_ref = 0.0 if cut else max(_bilinear(ref_n, ref_t, ref_fuel, i_n, j_t, n_e, fuel_torque_Nm), 0.0)
-    chk[ph, C_FUEL] += f_ref * dt
+    chk[_u(ph), C_FUEL] += f_ref * dt
     fuelled = not cut and fuel_torque_Nm > 0.0 and f_ref > 0.0
     eta = fuel_torque_Nm * w_e / (f_ref * p.fuel_lhv_J_per_g) if fuelled else 0.0
-    chk[ph, C_FUEL + 1] += fuel_torque_Nm * w_e * dt if fuelled else 0.0
-    chk[ph, C_FUEL + 2] += fuel_map_g_per_s * p.fuel_lhv_J_per_g * eta * dt if fuelled else 0.0
+    chk[_u(ph), C_FUEL + 1] += fuel_torque_Nm * w_e * dt if fuelled else 0.0
+    chk[_u(ph), C_FUEL + 2] += fuel_map_g_per_s * p.fuel_lhv_J_per_g * eta * dt if fuelled else 0.0
     # the held and sampled engine work (a figure of the step's discretisation)
     t_e = applied.engine_Nm
-    chk[ph, C_HELD] += t_e * 0.5 * (w_e + w_e1)
-    chk[ph, C_SAMPLED] += t_e * w_e
-    chk[ph, C_FIRST] = t_e * w_e if chk[ph, C_STEPS] == 0.0 else chk[ph, C_FIRST]
-    chk[ph, C_LAST] = t_e * w_e1
-    chk[ph, C_STEPS] += 1.0
+    chk[_u(ph), C_HELD] += t_e * 0.5 * (w_e + w_e1)
+    chk[_u(ph), C_SAMPLED] += t_e * w_e
+    chk[_u(ph), C_FIRST] = t_e * w_e if chk[_u(ph), C_STEPS] == 0.0 else chk[_u(ph), C_FIRST]
+    chk[_u(ph), C_LAST] = t_e * w_e1
+    chk[_u(ph), C_STEPS] += 1.0
     prev[0], prev[1], prev[2], prev[3], prev[4] = end.speed_mps, w_e1, end.turbine_radps, i_n, j_t

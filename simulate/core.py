@@ -73,7 +73,7 @@ from simulate import converter, driver, engine, gearbox, ledger, lockup, shift, 
 from simulate import numba_startup  # noqa: F401  (numba's CPU target without its BLAS probe: see there)
 from simulate.constants import RPM_PER_RADPS
 from simulate.ledger import A_DOWN, A_UP, ACC_NAMES, N_ACC  # noqa: F401  (ACC_NAMES, N_ACC re-exported: results, sweep)
-from simulate.lookup import at, at2, at3, interp1_row_near, locate_near, same_grid, slope
+from simulate.lookup import _ONE, _u, at, at2, at3, interp1_row_near, locate_near, same_grid, slope
 from simulate.params import STEP_S_RANGE
 from simulate.records import Applied, Feedback, Step, StepEnd
 from simulate.shift import initial_gear
@@ -140,7 +140,8 @@ def target_mps(sched, sched_dt, t):
     if i >= n - 1:
         return sched[n - 1]
     f = x - i
-    return sched[i] + f * (sched[i + 1] - sched[i])
+    u = _u(i)
+    return sched[u] + f * (sched[u + _ONE] - sched[u])
 
 
 #: what the trace shows beside the step's records: the schedule's target at the step's start [m/s],

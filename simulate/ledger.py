@@ -16,6 +16,7 @@ from __future__ import annotations
 from numba import njit
 
 from simulate.constants import OFF_TRACE_MPS
+from simulate.lookup import _u
 
 # ---- per-phase accumulators (energies in J, fuel in g) -------------------------------
 ACC_NAMES = (
@@ -90,39 +91,39 @@ def audit_step(acc, ph, p, step, end, applied, fuel, locked):
     pe = t_e * wem * dt_s
     # every term is added every step, 0 where it does not apply (adding 0 leaves a sum's bits
     # unchanged): a body without branches lets the compiler drop the accumulator's refcount update
-    acc[ph, A_ENG_POS] += pe if pe >= 0.0 else 0.0
-    acc[ph, A_ENG_MOT] -= pe if pe < 0.0 else 0.0
-    acc[ph, A_ACC] += t_acc * wem * dt_s
-    acc[ph, A_CONV] += (t_imp * wem - t_tb * wtm) * dt_s
-    acc[ph, A_LOCK] += t_cl * (wem - wtm) * dt_s
-    acc[ph, A_SHIFT] += t_c * (wtm - wim) * dt_s if in_gear and shifting else 0.0
-    acc[ph, A_SPIN] += t_spin * wim * dt_s if in_gear else 0.0
-    acc[ph, A_PUMP] += t_pump * wem * dt_s if in_gear else 0.0
-    acc[ph, A_GEAR] += ((t_in - t_spin) * wim - t_out * wom) * dt_s if in_gear else 0.0
-    acc[ph, A_RL_A] += f_a * vm * dt_s
-    acc[ph, A_RL_B] += f_bb * vm * dt_s
-    acc[ph, A_RL_C] += f_cc * vm * dt_s
-    acc[ph, A_BRAKE] += f_b * vm * dt_s
-    acc[ph, A_KE_V] += 0.5 * p.mass_kg * (v1 * v1 - v * v)
-    acc[ph, A_KE_E] += 0.5 * p.engine_inertia_kgm2 * (w_e1 * w_e1 - w_e * w_e)
-    acc[ph, A_KE_I] += 0.5 * p.impeller_inertia_kgm2 * (w_e1 * w_e1 - w_e * w_e)
-    acc[ph, A_KE_T] += 0.5 * p.turbine_inertia_kgm2 * (w_t1 * w_t1 - w_t0 * w_t0)
+    acc[_u(ph), A_ENG_POS] += pe if pe >= 0.0 else 0.0
+    acc[_u(ph), A_ENG_MOT] -= pe if pe < 0.0 else 0.0
+    acc[_u(ph), A_ACC] += t_acc * wem * dt_s
+    acc[_u(ph), A_CONV] += (t_imp * wem - t_tb * wtm) * dt_s
+    acc[_u(ph), A_LOCK] += t_cl * (wem - wtm) * dt_s
+    acc[_u(ph), A_SHIFT] += t_c * (wtm - wim) * dt_s if in_gear and shifting else 0.0
+    acc[_u(ph), A_SPIN] += t_spin * wim * dt_s if in_gear else 0.0
+    acc[_u(ph), A_PUMP] += t_pump * wem * dt_s if in_gear else 0.0
+    acc[_u(ph), A_GEAR] += ((t_in - t_spin) * wim - t_out * wom) * dt_s if in_gear else 0.0
+    acc[_u(ph), A_RL_A] += f_a * vm * dt_s
+    acc[_u(ph), A_RL_B] += f_bb * vm * dt_s
+    acc[_u(ph), A_RL_C] += f_cc * vm * dt_s
+    acc[_u(ph), A_BRAKE] += f_b * vm * dt_s
+    acc[_u(ph), A_KE_V] += 0.5 * p.mass_kg * (v1 * v1 - v * v)
+    acc[_u(ph), A_KE_E] += 0.5 * p.engine_inertia_kgm2 * (w_e1 * w_e1 - w_e * w_e)
+    acc[_u(ph), A_KE_I] += 0.5 * p.impeller_inertia_kgm2 * (w_e1 * w_e1 - w_e * w_e)
+    acc[_u(ph), A_KE_T] += 0.5 * p.turbine_inertia_kgm2 * (w_t1 * w_t1 - w_t0 * w_t0)
     f_tot = f_map + f_accel + f_tip
-    acc[ph, A_F_MAP] += f_map * dt_s
-    acc[ph, A_F_ACC] += f_accel * dt_s
-    acc[ph, A_F_TIP] += f_tip * dt_s
-    acc[ph, A_FUEL_E] += f_tot * dt_s * p.fuel_lhv_J_per_g
-    acc[ph, A_DIST] += vm * dt_s
-    acc[ph, A_TIME] += dt_s
-    acc[ph, A_OFF] += dt_s if abs(v1 - target_mps) > OFF_TRACE_MPS else 0.0
-    acc[ph, A_CUT] += dt_s if cut else 0.0
-    acc[ph, A_LOCKT] += dt_s if locked else 0.0
+    acc[_u(ph), A_F_MAP] += f_map * dt_s
+    acc[_u(ph), A_F_ACC] += f_accel * dt_s
+    acc[_u(ph), A_F_TIP] += f_tip * dt_s
+    acc[_u(ph), A_FUEL_E] += f_tot * dt_s * p.fuel_lhv_J_per_g
+    acc[_u(ph), A_DIST] += vm * dt_s
+    acc[_u(ph), A_TIME] += dt_s
+    acc[_u(ph), A_OFF] += dt_s if abs(v1 - target_mps) > OFF_TRACE_MPS else 0.0
+    acc[_u(ph), A_CUT] += dt_s if cut else 0.0
+    acc[_u(ph), A_LOCKT] += dt_s if locked else 0.0
     return f_tot, vm
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def audit_engagement(acc, ph, dke_vehicle_J, dke_turbine_J):
     """Book a shift's end (:func:`shift_engagement`): the kinetic energy lost is the shift clutch's loss [J]."""
-    acc[ph, A_KE_V] += dke_vehicle_J
-    acc[ph, A_KE_T] += dke_turbine_J
-    acc[ph, A_SHIFT] -= dke_vehicle_J + dke_turbine_J
+    acc[_u(ph), A_KE_V] += dke_vehicle_J
+    acc[_u(ph), A_KE_T] += dke_turbine_J
+    acc[_u(ph), A_SHIFT] -= dke_vehicle_J + dke_turbine_J

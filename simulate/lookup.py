@@ -22,7 +22,24 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+import numpy as np
+from numba import njit, uint64
+
+#: 1 as an unsigned index: ``_u(i) + _ONE`` stays unsigned (an int64 literal would make numba add in float64)
+_ONE = np.uint64(1)
+
+
+@njit(cache=True, inline="always")
+def _u(i):
+    """``i`` (an index known to be >= 0) as an unsigned integer, to index an array with.
+
+    numba wraps a signed index around (``a[-1]`` is the last element): every read with one costs a
+    compare and a conditional add on each axis, and the step loop makes some two hundred such reads.
+    An unsigned index has no negative values to wrap, so none is emitted; the element read, and
+    so every result, is the same. Counted with ``bench/step_instructions.py``: 2,481 -> 2,179
+    instructions an audited step, 1,546 -> 1,303 a bare one (``docs/simulator.md``, "Speed").
+    """
+    return uint64(i)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -66,12 +83,13 @@ def locate_near(grid, n, x, i):
         return n - 2, 1.0
     if i > n - 2:
         i = n - 2
-    while i > 0 and not grid[i] <= x:
+    while i > 0 and not grid[_u(i)] <= x:
         i -= 1
     # grid[n - 1] > x here: the walk up stops at n - 2 at the latest
-    while grid[i + 1] <= x:
+    while grid[_u(i) + _ONE] <= x:
         i += 1
-    return i, (x - grid[i]) / (grid[i + 1] - grid[i])
+    u = _u(i)
+    return i, (x - grid[u]) / (grid[u + _ONE] - grid[u])
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -97,17 +115,19 @@ def locate_spaced(grid, n, x):
 @njit(cache=True, error_model="numpy", _nrt=False)
 def locate_row_near(grid2, row, n, x, i):
     """:func:`locate_near` on row ``row`` of padded grids ``grid2`` (valid length ``n``), without a row view."""
-    if x <= grid2[row, 0]:
+    r = _u(row)
+    if x <= grid2[r, 0]:
         return 0, 0.0
-    if x >= grid2[row, n - 1]:
+    if x >= grid2[r, _u(n - 1)]:
         return n - 2, 1.0
     if i > n - 2:
         i = n - 2
-    while i > 0 and not grid2[row, i] <= x:
+    while i > 0 and not grid2[r, _u(i)] <= x:
         i -= 1
-    while grid2[row, i + 1] <= x:
+    while grid2[r, _u(i) + _ONE] <= x:
         i += 1
-    return i, (x - grid2[row, i]) / (grid2[row, i + 1] - grid2[row, i])
+    u = _u(i)
+    return i, (x - grid2[r, u]) / (grid2[r, u + _ONE] - grid2[r, u])
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -131,22 +151,27 @@ def same_grid(a, b):
 @njit(cache=True, error_model="numpy", _nrt=False)
 def at(values, i, f):
     """Value of a 1-D table at a located point: ``values[i] + f (values[i+1] − values[i])``."""
-    return values[i] + f * (values[i + 1] - values[i])
+    u = _u(i)
+    return values[u] + f * (values[u + _ONE] - values[u])
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def at2(z, i, fx, j, fy):
     """Value of a 2-D table at located points ``(i, fx)``, ``(j, fy)`` (bilinear)."""
-    z0 = z[i, j] + fy * (z[i, j + 1] - z[i, j])
-    z1 = z[i + 1, j] + fy * (z[i + 1, j + 1] - z[i + 1, j])
+    a, b = _u(i), _u(j)
+    a1, b1 = a + _ONE, b + _ONE
+    z0 = z[a, b] + fy * (z[a, b1] - z[a, b])
+    z1 = z[a1, b] + fy * (z[a1, b1] - z[a1, b])
     return z0 + fx * (z1 - z0)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def at3(z, k, i, fx, j, fy):
     """Value of the slice ``z[k]`` of a 3-D table at located points (as :func:`bilinear3`)."""
-    z0 = z[k, i, j] + fy * (z[k, i, j + 1] - z[k, i, j])
-    z1 = z[k, i + 1, j] + fy * (z[k, i + 1, j + 1] - z[k, i + 1, j])
+    c, a, b = _u(k), _u(i), _u(j)
+    a1, b1 = a + _ONE, b + _ONE
+    z0 = z[c, a, b] + fy * (z[c, a, b1] - z[c, a, b])
+    z1 = z[c, a1, b] + fy * (z[c, a1, b1] - z[c, a1, b])
     return z0 + fx * (z1 - z0)
 
 
@@ -195,13 +220,15 @@ def bilinear3(gx, gy, z, k, x, y):
 def slope(grid, values, i, x):
     """Slope of a 1-D table in the located cell ``i`` of ``x``; 0 outside the grid (held ends)."""
     if x > grid[0] and x < grid[grid.shape[0] - 1]:
-        return (values[i + 1] - values[i]) / (grid[i + 1] - grid[i])
+        u = _u(i)
+        return (values[u + _ONE] - values[u]) / (grid[u + _ONE] - grid[u])
     return 0.0
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def interp1_row_near(grid2, values2, lens, row, x, i):
     """:func:`interp1_row`, the cell walked to from cell ``i``; returns ``(value, cell)``."""
-    i, f = locate_row_near(grid2, row, int(lens[row]), x, i)
-    return values2[row, i] + f * (values2[row, i + 1] - values2[row, i]), i
+    i, f = locate_row_near(grid2, row, int(lens[_u(row)]), x, i)
+    r, u = _u(row), _u(i)
+    return values2[r, u] + f * (values2[r, u + _ONE] - values2[r, u]), i
 
