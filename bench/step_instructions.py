@@ -10,9 +10,11 @@ largest functions (the step loop itself, the audit's checks, the shift decision;
 symbols, so they are named by rank). Needs ``valgrind`` and ``gcc`` (Debian: ``apt-get install
 valgrind gcc``) and the vehicle's ``derived/`` folder.
 
-Valgrind reports a generic CPU (``haswell``) to LLVM, so numba loads or compiles the loop for that CPU,
-not the host's: the counts are of that code, close to the host's but not its bytes. The first run on a
-machine compiles it under valgrind (many minutes); numba's cache keeps it for the next. Compare counts with
+Valgrind reports a generic CPU (``haswell``) to LLVM, so numba runs the loop compiled for that CPU, not
+the host's: the counts are of that code, close to the host's but not its bytes. That code is compiled
+first, natively (``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` set to what valgrind reports; about 20 s,
+or nothing when numba's cache has it), so valgrind loads it from the cache instead of compiling it
+under valgrind (many minutes). Compare counts with
 counts, never with timings of the host's code. The time per step is about the count over the
 instructions a cycle the CPU retires (about 3.6 to 3.9 here: 1,546 instructions a bare step in
 173 ns at 2.45 GHz).
@@ -86,6 +88,16 @@ def _per_function(path: Path) -> dict[str, int]:
     return out
 
 
+def _valgrind_cpu() -> dict[str, str]:
+    """``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` as numba finds them in a process under valgrind."""
+    r = subprocess.run(["valgrind", "-q", sys.executable, "-c",
+                        "import llvmlite.binding as ll\nfrom numba.core.codegen import get_host_cpu_features\n"
+                        "print(ll.get_host_cpu_name())\nprint(get_host_cpu_features())"],
+                       capture_output=True, text=True, check=True)
+    name, features = [line for line in r.stdout.splitlines() if line.strip()][-2:]
+    return {"NUMBA_CPU_NAME": name.strip(), "NUMBA_CPU_FEATURES": features.strip()}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python bench/step_instructions.py", description=__doc__.splitlines()[0])
     ap.add_argument("--root", default=".", help="project folder holding derived/")
@@ -97,12 +109,16 @@ def main(argv: list[str] | None = None) -> int:
     if INNER in os.environ:
         _measure(args)
         return 0
+    cpu = _valgrind_cpu()
+    subprocess.run([sys.executable, "-c", "from simulate import compiled\n"
+                    "for p in compiled.PARTS: compiled.compile_part(p)\ncompiled.compile_core()"],
+                   env={**os.environ, **cpu}, check=True)
     with tempfile.TemporaryDirectory(prefix="step_instructions_") as tmp:
         tmp = Path(tmp)
         (tmp / "cg.c").write_text(HELPER_C)
         subprocess.run(["gcc", "-O1", "-shared", "-fPIC", "-o", str(tmp / "libcg.so"), str(tmp / "cg.c")], check=True)
         env = {**os.environ, INNER: str(tmp / "libcg.so"), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-               "NUMBA_NUM_THREADS": "1"}
+               "NUMBA_NUM_THREADS": "1", **cpu}
         out = tmp / "callgrind.out"
         r = subprocess.run(["valgrind", "--tool=callgrind", "--instr-atstart=no", f"--callgrind-out-file={out}",
                             sys.executable, str(Path(__file__).resolve()), *(argv if argv is not None else sys.argv[1:])],
