@@ -99,3 +99,15 @@ def test_the_reports_table_per_phase_joins_a_phases_segments(points, tmp_path):
     whole = map_coverage_section({"fuel_economy_us06": path}, attrs)["rows"]
     assert [(r["phase"], r["outside"]) for r in whole] == [("all", "22.2")]  # 2 of 9 g/s
     assert map_coverage_section({"fuel_economy_us06": path}, {}) is None
+
+
+def test_points_that_span_no_area_have_no_hull():
+    """Two points, or three on one line (the same torque at three speeds), enclose nothing: no region, and
+    engine.nc gets no hull attributes (the report then shows no coverage table), never a failed rule."""
+    line = pd.DataFrame({"speed_rpm": [1000.0, 2000.0, 3000.0], "torque_Nm": [50.0, 50.0, 50.0],
+                         "origin": "measured"})
+    assert measured_region(line) is None
+    assert measured_region(line.iloc[:2]) is None
+    slanted = line.assign(torque_Nm=[10.0, 20.0, 30.0])
+    assert measured_region(slanted) is None
+    assert region_attributes(None) == {}

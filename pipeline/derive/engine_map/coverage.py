@@ -26,7 +26,7 @@ import pandas as pd
 MEASURED_ORIGINS = ("measured", "idle")
 
 
-def measured_region(points: pd.DataFrame) -> dict:
+def measured_region(points: pd.DataFrame) -> dict | None:
     """The convex hull of the measured firing points, and the lowest speed the stand mapped.
 
     Parameters
@@ -37,27 +37,38 @@ def measured_region(points: pd.DataFrame) -> dict:
 
     Returns
     -------
-    dict
+    dict or None
         ``hull`` (the hull's vertices, counter-clockwise, as ``[speed_rpm, torque_Nm]`` pairs) and
-        ``lowest_mapped_speed_rpm`` (the lowest speed of a measured point other than the idle point).
+        ``lowest_mapped_speed_rpm`` (the lowest speed of a measured point other than the idle point);
+        ``None`` when the measured points span no area (fewer than three, or all on one line): the map
+        then interpolates between measurements nowhere, and ``engine.nc`` records no hull.
 
     Notes
     -----
     The hull is found in coordinates scaled by each axis's range (rpm and Nm differ by a factor
     of about 20), which gives the same vertices as the raw coordinates, better conditioned.
     """
-    from scipy.spatial import ConvexHull
+    from scipy.spatial import ConvexHull, QhullError
 
     firing = points.loc[points["origin"].isin(MEASURED_ORIGINS), ["speed_rpm", "torque_Nm"]].to_numpy(float)
+    if len(firing) < 3:
+        return None
     scale = np.ptp(firing, axis=0)
-    hull = ConvexHull(firing / scale)
+    if not (scale > 0).all():
+        return None
+    try:
+        hull = ConvexHull(firing / scale)
+    except QhullError:  # every point on one line
+        return None
     stand = points.loc[points["origin"] == "measured", "speed_rpm"]
     return {"hull": [[float(s), float(t)] for s, t in firing[hull.vertices]],
             "lowest_mapped_speed_rpm": float(stand.min())}
 
 
-def region_attributes(region: dict) -> dict:
-    """:func:`measured_region` as ``engine.nc`` attributes (flat: the hull as JSON text)."""
+def region_attributes(region: dict | None) -> dict:
+    """:func:`measured_region` as ``engine.nc`` attributes (flat: the hull as JSON text); none for ``None``."""
+    if region is None:
+        return {}
     return {"measured_hull_json": json.dumps(region["hull"]),
             "lowest_mapped_speed_rpm": float(region["lowest_mapped_speed_rpm"])}
 
