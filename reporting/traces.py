@@ -12,7 +12,7 @@ Encoding: every channel is rounded to a fixed number of decimals (:data:`PANELS`
 stored as the int32 differences of its successive values, all channels of a run
 concatenated, split into byte planes (the lowest byte of every value, then the
 next, ...: the upper planes are almost all 0 or 255), compressed with zlib
-(level 9) and written as base64. The same trace gives the same bytes; the
+(level 7, :data:`ZLIB_LEVEL`) and written as base64. The same trace gives the same bytes; the
 browser inflates it with its own ``DecompressionStream`` (no library). A
 1,369 s UDDS run, ten channels at 10 Hz, takes about 100 kB of the page (its
 float32 values, 550 kB; the differences unsplit, 114 kB).
@@ -41,6 +41,11 @@ SAMPLE_STEP_S = 0.1
 TIME_DECIMALS = 3
 
 MPS_TO_MPH = 3600.0 / 1609.344
+
+#: zlib's level for the byte planes. Measured on the Malibu's UDDS run (712 kB of planes): level 9
+#: takes 0.24 s for 74.7 kB, 7 takes 0.03 s for 78.8 kB, 6 takes 0.02 s for 80.0 kB; the runs'
+#: payloads are on the report's critical path, eight of them, so 7: 5 % more bytes, an eighth the time
+ZLIB_LEVEL = 7
 
 #: the panels of a run, top to bottom: ``(id, label, kind, series)``; each series is
 #: ``(source, variable, name, decimals)``, ``source`` ``"model"`` (the trace file, variables of
@@ -114,7 +119,7 @@ class _Packer:
     def blob(self) -> str:
         ints = np.concatenate(self.parts) if self.parts else np.zeros(0, "<i4")
         planes = ints.view(np.uint8).reshape(-1, 4).T.tobytes()  # byte 0 of every value, then byte 1, ...
-        return base64.b64encode(zlib.compress(planes, 9)).decode("ascii")
+        return base64.b64encode(zlib.compress(planes, ZLIB_LEVEL)).decode("ascii")
 
 
 def _runs(mask: np.ndarray) -> list[list[int]]:
