@@ -26,6 +26,7 @@ from pipeline.workflow.config import ReportConfig
 from reporting import figures as F
 from reporting import traces as T
 from reporting import verdict as V
+from reporting.runs import run_section
 from simulate.columns import SINK_TERMS, check_columns
 
 TEMPLATES = Path(__file__).with_name("templates")
@@ -419,28 +420,6 @@ def key_numbers(name: str, engine_attrs: Mapping, vehicle: Mapping, tc_attrs: Ma
     return []
 
 
-def _run_entry(item: tuple[str, Path, pd.DataFrame | None]) -> dict:
-    """One run's section: its trace panel and fuel histograms (PNG data URIs), its traces for the
-    interactive plots (:func:`reporting.traces.run_payload`, JSON text) and its notes."""
-    import xarray as xr
-
-    key, path, meas = item
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ds = ds.load()
-    title = ds.attrs.get("title", key)
-    return {
-        "key": key,
-        "title": title,
-        "test_weight": str(ds.attrs.get("test_weight", "")),
-        "cycle": str(ds.attrs.get("cycle", "")),
-        "panel": F.png_data_uri(F.trace_panel(ds, title, meas), tight=False),
-        "hist": F.png_data_uri(F.fuel_histograms(ds, title), tight=False),
-        "traces": T.payload_json(T.run_payload(key, title, ds, meas)),
-        "has_measured": meas is not None,
-        "notes": {k: v for k, v in ds.attrs.items() if k.endswith(("_g", "_pct", "_s"))},
-    }
-
-
 def comparison_pair(runs: Sequence[Mapping]) -> tuple[str, str] | None:
     """The two runs the comparison view opens with: the first cycle run at two test weights (the
     kit's first two that run it), else the first two runs; ``None`` with fewer than two runs."""
@@ -479,11 +458,11 @@ def drawing_figures(traces: Mapping[str, Path], measured_traces: Mapping[str, pd
     items = [(key, Path(path).resolve(), (measured_traces or {}).get(key)) for key, path in traces.items()]
     n = min(int(workers), len(items))
     if n < 2:
-        yield lambda: [_run_entry(item) for item in items]
+        yield lambda: [run_section(item) for item in items]
         return
     if threading.active_count() == 1 and "fork" in multiprocessing.get_all_start_methods():
         with multiprocessing.get_context("fork").Pool(n) as pool:
-            pending = pool.map_async(_run_entry, items, chunksize=1)
+            pending = pool.map_async(run_section, items, chunksize=1)
             yield lambda: pending.get()
         return
     with _worker_processes(list(enumerate(items)), n) as collect:

@@ -3,7 +3,7 @@
 Started as ``python -m reporting.runs_worker`` by a report running in a process
 with threads (Snakemake's), where forking is unsafe. It reads a pickled list of
 ``(index, item)`` from stdin, draws each item with
-:func:`reporting.build._run_entry` and writes the pickled list of
+:func:`reporting.runs.run_section` and writes the pickled list of
 ``(index, section)`` to stdout. Anything else the drawing prints goes to stderr,
 so stdout carries the result only.
 
@@ -23,9 +23,9 @@ def main() -> None:
     out = sys.stdout.buffer
     sys.stdout = sys.stderr  # stdout is the result's channel
     items = pickle.load(sys.stdin.buffer)
-    from reporting.build import _run_entry
+    from reporting.runs import run_section
 
-    sections = [(i, _run_entry(item)) for i, item in items]
+    sections = [(i, run_section(item)) for i, item in items]
     pickle.dump(sections, out, protocol=pickle.HIGHEST_PROTOCOL)
     out.flush()
     sys.stderr.flush()

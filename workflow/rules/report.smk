@@ -47,7 +47,7 @@ rule report:
         # the V&V 20 table only when declared (config validation.in_report): its replicates cost minutes
         validation=lambda w: ([f"reports/{w.vehicle}/validation.csv"] if WORKFLOW_CONFIG.validation.in_report
                               else []),
-        code=code("reporting/build.py", "reporting/figures.py", "reporting/verdict.py", "reporting/runs_worker.py",
+        code=code("reporting/build.py", "reporting/figures.py", "reporting/verdict.py", "reporting/runs.py", "reporting/runs_worker.py",
                   "reporting/traces.py", "reporting/static/traces.js", "reporting/static/uPlot.iife.min.js",
                   "reporting/static/uPlot.min.css", "reporting/templates/report.html.j2", "reporting/templates/traces.html.j2", "pipeline/kit/calibration.py", "pipeline/derive/targets.py",
                   "pipeline/workflow/config.py",  # ReportConfig, the block build_report takes
