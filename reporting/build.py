@@ -661,8 +661,6 @@ def build_report(inputs: ReportInputs, vehicle: ReportVehicle, config: ReportCon
         cycles = (_read_json(Path(inputs.simulation_json)).get("cycles") if inputs.simulation_json else None)
         coverage = map_coverage_section(inputs.traces, vehicle.engine_attrs, weights_lb, cycles)
 
-        runs = drawn()
-
         cols, arows, energy = audit_tables(audit)
         closure = (audit["energy_conservation_pct"].to_numpy(float) if "energy_conservation_pct" in audit
                    else np.array([]))
@@ -684,9 +682,14 @@ def build_report(inputs: ReportInputs, vehicle: ReportVehicle, config: ReportCon
                          "function": prov.get("function", ""), "path": Path(path).as_posix(),
                          "numbers": key_numbers(name, vehicle.engine_attrs, vehicle.vehicle_json, vehicle.tc_attrs)})
 
+        error_chart = error_chart_uri(table, ref, config.band_pct, weights_lb)
+
         env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
                                  undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
-        html = env.get_template("report.html.j2").render(
+        template = env.get_template("report.html.j2")
+
+        runs = drawn()  # all of the page that does not need the runs' sections is built by now
+        html = template.render(
             vehicle=vehicle.name, kit_name=vehicle.kit_name, kit_description=vehicle.kit_description,
             version=_git_version(),
             rows=rows, n_measured=len(measured), n_within=within, band_pct=config.band_pct, summary=summary,
@@ -694,7 +697,7 @@ def build_report(inputs: ReportInputs, vehicle: ReportVehicle, config: ReportCon
             roles=[("calibration", "Calibration targets: a parameter was fitted to these"),
                    ("validation", "Independent validation: nothing was fitted to these"),
                    ("prediction", "Predictions: not measured")],
-            error_chart=error_chart_uri(table, ref, config.band_pct, weights_lb), runs=runs,
+            error_chart=error_chart, runs=runs,
             closure_min=float(np.min(closure)) if closure.size else None,
             closure_max=float(np.max(closure)) if closure.size else None,
             audit_cols=cols, audit_rows=arows, energy_bar=bar,
