@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Pipeline speed: a cold reports/malibu.html from a clean clone (environment installed first,
-# not timed), a no-op rerun, and the rerun after one raw file changes. Prints seconds.
+# not timed), a no-op rerun, and the rerun after one raw file changes. Prints seconds, and the cold
+# build's CPU with the floor it sets on this machine's cores.
 #   bash bench/pipeline.sh [mirror folder]
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -12,7 +13,13 @@ cd "$work/clone"
 make -s .venv/bin/.installed >/dev/null 2>&1
 snake() { .venv/bin/snakemake reports/malibu.html --config cycles_mirror="$mirror" >"$work/log" 2>&1; }
 t() { local s e; s=$(date +%s%N); "$@"; e=$(date +%s%N); printf '%d.%03d' $(((e - s) / 1000000000)) $((((e - s) / 1000000) % 1000)); }
-echo "cold (clean clone, numba cache empty): $(t snake) s"
+TIMEFORMAT='%R %U %S'
+{ time snake; } 2>"$work/cold_time"
+read -r wall user sys <"$work/cold_time"
+cores=$(nproc)
+echo "cold (clean clone, numba cache empty): $wall s"
+# the CPU every job of the cold build used, and the shortest time any schedule of it could take on these cores
+echo "  its CPU: $user s user + $sys s system; on $cores cores no schedule ends under $(.venv/bin/python -c "print(round(($user + $sys) / $cores, 1))") s"
 echo "  where it went (each job's log ends with its time; pipeline.workflow.jobs.run):"
 find logs -name '*.log' | sort | while read -r f; do
   line=$( { grep '^job time: ' "$f" || true; } | tail -n 1 | sed 's/^job time: //')
