@@ -5,7 +5,8 @@ weight, ``mass_kg``) and the dyno's road load (``road_load_A_N``, ``road_load_B_
 ``road_load_C_N_per_mps2``); nothing else of :func:`simulate.inputs.build_model` depends on the
 test weight. :func:`weight_sensitivity` runs each cycle that two test weights share four ways:
 the base weight, the other weight, the base with the other's mass only, and the base with the
-other's road load only. The change of each from the base splits the model's change into its
+other's road load only (the first two are the workflow's own runs where they followed the
+schedule, passed in rather than simulated again). The change of each from the base splits the model's change into its
 mass and road-load parts; what is left is their interaction (the engine and gearbox running at
 other loads when both change). Beside it, the measured change of the same phases.
 
@@ -21,7 +22,7 @@ the traces driven.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -52,6 +53,11 @@ def _change_pct(mpg, mpg_base):
 def _phase_mpg(model: Model, setup: VehicleSetup, tw: str, cyc: str, sched_dt: float, sched) -> pd.Series:
     run = results.simulate_run(model, sched_dt, sched, list(setup.cycles[cyc]), test_weight=tw, cycle=cyc,
                                segment_phases=setup.segment_phases.get(cyc))
+    return _run_mpg(run, setup)
+
+
+def _run_mpg(run: results.RunResult, setup: VehicleSetup) -> pd.Series:
+    """A run's mpg by phase name."""
     table = results.phase_results(run, setup, None)
     return pd.Series(table["mpg"].to_numpy(float), index=table["phase"].astype(str).to_numpy())
 
@@ -64,7 +70,8 @@ def _measured_mpg(measured: pd.DataFrame | None) -> dict[tuple[str, str, str], f
 
 def weight_sensitivity(derived: DerivedInputs, setup: VehicleSetup, params: SimulationParameters,
                        cycles: str | Path | Mapping[str, str | Path],
-                       measured: pd.DataFrame | None = None) -> pd.DataFrame:
+                       measured: pd.DataFrame | None = None,
+                       runs: Sequence[results.RunResult] = ()) -> pd.DataFrame:
     """The change of every phase's mpg from the kit's first test weight to each other one.
 
     Parameters
@@ -76,6 +83,10 @@ def weight_sensitivity(derived: DerivedInputs, setup: VehicleSetup, params: Simu
     measured : DataFrame, optional
         Canonical test results (:func:`simulate.results.read_measured`); its ``mpg_avg`` gives the
         measured change where both weights have the phase.
+    runs : sequence of RunResult, optional
+        Runs already simulated (:func:`simulate.results.simulate_vehicle`'s). A run of a test
+        weight's own model that followed the schedule is the base or the other weight's run here
+        (the same model, schedule, phases and step, so the same numbers), and is not simulated again.
 
     Returns
     -------
@@ -91,6 +102,8 @@ def weight_sensitivity(derived: DerivedInputs, setup: VehicleSetup, params: Simu
     rows = []
     if len(weights) < 2:
         return pd.DataFrame(columns=list(COLUMNS))
+    # each test weight's own run on the schedule, where the caller has simulated it already
+    done = {(r.test_weight, r.cycle): _run_mpg(r, setup) for r in runs if r.target == "schedule"}
     base_tw = weights[0]
     base = derived.model(setup, base_tw, params)
     base_cycles = setup.test_weights[base_tw][1]
@@ -104,8 +117,10 @@ def weight_sensitivity(derived: DerivedInputs, setup: VehicleSetup, params: Simu
                 path = Path(cycles[cyc]) if isinstance(cycles, Mapping) else cycle_path(setup, cyc, cycles)
                 scheds[cyc] = read_cycle(path)
             sdt, sched = scheds[cyc]
-            mpg0 = _phase_mpg(base, setup, base_tw, cyc, sdt, sched)
-            mpg = {k: _phase_mpg(m, setup, tw, cyc, sdt, sched) for k, m in variants.items()}
+            mpg0 = done.get((base_tw, cyc))
+            mpg0 = _phase_mpg(base, setup, base_tw, cyc, sdt, sched) if mpg0 is None else mpg0
+            mpg = {k: done[tw, cyc] if k == "model" and (tw, cyc) in done else _phase_mpg(m, setup, tw, cyc, sdt, sched)
+                   for k, m in variants.items()}
             for ph in mpg0.index:
                 change = {k: float(_change_pct(v[ph], mpg0[ph])) for k, v in mpg.items()}
                 m0, m1 = meas.get((base_tw, cyc, ph), np.nan), meas.get((tw, cyc, ph), np.nan)

@@ -85,6 +85,26 @@ def test_both_swapped_is_the_other_weights_own_run_and_the_measured_change_by_ha
     assert df.loc[df["cycle"] == "udds", "measured_change_pct"].isna().all()  # not measured
 
 
+def test_runs_passed_in_are_not_simulated_again_and_give_the_same_table(tmp_path, monkeypatch):
+    """The workflow passes its own runs: each weight's run on the schedule is the base's or the other's
+    here. Expected: the table simulated in full (above), and only the mass and road-load variants
+    simulated (2 cycles x 2). A run that followed a measured trace is not the schedule's run: simulated."""
+    a, b, c = fx.ROAD_LOAD
+    full, (d, setup, params) = _sensitivity(tmp_path, 3000.0, (0.75 * a, 0.8 * b, 0.9 * c))
+    vr = results.simulate_vehicle(d, setup, params, fx.CYCLES_MIRROR)
+    calls = []
+    real = results.simulate_run
+    monkeypatch.setattr(results, "simulate_run", lambda *a_, **k: calls.append(k["test_weight"]) or real(*a_, **k))
+    reused = weights.weight_sensitivity(d, setup, params, fx.CYCLES_MIRROR, runs=vr.runs)
+    pd.testing.assert_frame_equal(reused, full, check_exact=True)
+    assert calls == ["light"] * 4  # mass and road load, each cycle; base and other came from vr
+    calls.clear()
+    traced = [dataclasses.replace(r, target="trace:T1") if r.test_weight == "light" else r for r in vr.runs]
+    pd.testing.assert_frame_equal(weights.weight_sensitivity(d, setup, params, fx.CYCLES_MIRROR, runs=traced),
+                                  full, check_exact=True)
+    assert calls == ["light"] * 6  # the light weight's own run simulated again on the schedule
+
+
 def test_one_test_weight_gives_the_columns_only(tmp_path):
     folder = fx.write_derived(tmp_path / "derived")
     params = SimulationParameters()

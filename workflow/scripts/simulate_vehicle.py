@@ -38,7 +38,7 @@ def main(smk):
     models = {tw: derived.model(setup, tw, params) for tw in setup.test_weights}
     perf = performance.performance_table(models)
     traces = {tuple(k.split("|")): p for k, p in zip(smk.params.runs, smk.output.traces)}
-    sensitivity = weights.weight_sensitivity(derived, setup, params, cycle_paths, measured)
+    sensitivity = weights.weight_sensitivity(derived, setup, params, cycle_paths, measured, runs=vr.runs)
     results.write_outputs(vr, perf, results_csv=smk.output.results, audit_csv=smk.output.audit,
                           performance_csv=smk.output.performance, trace_paths=traces)
     results.write_text(smk.output.weight_sensitivity, results.format_table(sensitivity))
