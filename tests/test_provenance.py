@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 
 import numpy as np
 import pytest
@@ -86,3 +87,42 @@ def test_package_versions_are_the_installed_ones_in_every_record(tmp_path):
     rec = json.loads(write_provenance(out, rule="r", function="pipeline.x.f", inputs={}, params={}).read_bytes())
     assert rec["packages"]["numpy"] == np.__version__
     assert package_versions() == {**first, "numpy": np.__version__}
+
+
+def test_code_hash_covers_every_source_and_follows_an_edit(tmp_path, monkeypatch):
+    """The record's ``code_sha256`` over a small tree, worked by hand with hashlib in the order of the
+    files' paths; it is kept between records only while no file is added, removed or edited."""
+    from pathlib import Path
+
+    from pipeline import provenance as P
+
+    files = {"pipeline/a.py": b"x = 1\n", "pipeline/sub/b.py": b"y = 2\n", "simulate/c.py": b"z = 3\n",
+             "workflow/scripts/d.py": b"w = 4\n", "pipeline/__pycache__/a.cpython-311.py": b"not code\n",
+             "pipeline/notes.txt": b"not python\n"}
+    for rel, data in files.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_bytes(data)
+    monkeypatch.setattr(P, "ROOT", tmp_path)
+    monkeypatch.setattr(P, "_CODE_HASH", {})
+
+    def by_hand():
+        h = hashlib.sha256()
+        for rel in ("pipeline/a.py", "pipeline/sub/b.py", "simulate/c.py", "workflow/scripts/d.py"):
+            h.update(rel.encode())
+            h.update((tmp_path / rel).read_bytes())
+        return h.hexdigest()
+
+    first = P.code_version()["code_sha256"]
+    assert first == by_hand()
+    reads = []
+    real = Path.read_bytes
+    monkeypatch.setattr(Path, "read_bytes", lambda self: reads.append(self.name) or real(self))
+    assert P.code_version()["code_sha256"] == first and reads == []  # nothing changed: nothing read
+    c = tmp_path / "simulate/c.py"
+    before = c.stat()
+    c.write_bytes(b"z = 4\n")  # the same size, another content, a second later (whatever the clock's grain)
+    os.utime(c, ns=(before.st_atime_ns, before.st_mtime_ns + 1_000_000_000))
+    edited = P.code_version()["code_sha256"]
+    assert edited == by_hand() and edited != first
+    (tmp_path / "workflow/scripts/e.py").write_bytes(b"")
+    assert P.code_version()["code_sha256"] != edited  # a new file is hashed too (its path)
